@@ -1,0 +1,112 @@
+"""The tracking controller: posture error Eq. (5)-(6), Kanayama law Eq. (7), waypoint switch Eq. (8)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from numba import njit
+
+from hilare_core.errors import require, require_finite
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Gains, reference velocities and user limits; defaults are the paper's optimized set.
+
+    Attributes:
+        k1: gain on the along-track error x_e [1/s].
+        k2: gain on v_r · y_e [1/mm²].
+        k3: gain on v_r · sin θ_e [1/mm].
+        v_r_mm_s: reference linear velocity v_r [mm/s], > 0.
+        omega_r_rad_s: reference angular velocity ω_r [rad/s].
+        v_min_mm_s, v_max_mm_s: user limits on the linear velocity [mm/s].
+        omega_min_rad_s, omega_max_rad_s: user limits on |ω| [rad/s].
+        d_t_mm: transition distance d_T of the waypoint switch [mm].
+    """
+
+    k1: float = 0.0247
+    k2: float = 2.9671
+    k3: float = 0.552
+    v_r_mm_s: float = 40.0
+    omega_r_rad_s: float = 0.0
+    v_min_mm_s: float = 0.0
+    v_max_mm_s: float = 41.0
+    omega_min_rad_s: float = 0.0
+    omega_max_rad_s: float = 0.747
+    d_t_mm: float = 27.0
+
+    def __post_init__(self) -> None:
+        for name, value in asdict(self).items():
+            object.__setattr__(self, name, require_finite(name, value))
+        for name in ("k1", "k2", "k3", "omega_min_rad_s", "omega_max_rad_s"):
+            value = getattr(self, name)
+            require(value >= 0, name, f"must be >= 0, got {value}")
+        require(self.v_r_mm_s > 0, "v_r_mm_s", f"must be > 0, got {self.v_r_mm_s}")
+        require(self.d_t_mm > 0, "d_t_mm", f"must be > 0, got {self.d_t_mm}")
+        require(
+            self.v_min_mm_s <= self.v_max_mm_s,
+            "v_min_mm_s",
+            f"must be <= v_max_mm_s ({self.v_max_mm_s}), got {self.v_min_mm_s}",
+        )
+        require(
+            self.omega_min_rad_s <= self.omega_max_rad_s,
+            "omega_min_rad_s",
+            f"must be <= omega_max_rad_s ({self.omega_max_rad_s}), got {self.omega_min_rad_s}",
+        )
+
+    def as_array(self) -> np.ndarray:
+        """The fields in declaration order, as the kernel takes them."""
+        return np.array([getattr(self, name) for name in CONTROLLER_FIELDS], dtype=np.float64)
+
+
+CONTROLLER_FIELDS = tuple(ControllerParams.__dataclass_fields__)
+
+
+@njit(cache=True)
+def wrap_angle(angle_rad: float) -> float:
+    """The angle wrapped to [-π, π]."""
+    return math.atan2(math.sin(angle_rad), math.cos(angle_rad))
+
+
+@njit(cache=True)
+def posture_error(
+    x_mm: float, y_mm: float, theta_rad: float, x_wk_mm: float, y_wk_mm: float
+) -> tuple[float, float, float]:
+    """(x_e, y_e, θ_e) of waypoint k in the robot frame; Eq. (5), with θ_wk of Eq. (6).
+
+    θ_e = θ_wk - θ is wrapped to [-π, π]; θ itself may have accumulated turns.
+    """
+    dx = x_wk_mm - x_mm
+    dy = y_wk_mm - y_mm
+    c = math.cos(theta_rad)
+    s = math.sin(theta_rad)
+    theta_wk = math.atan2(dy, dx)
+    return c * dx + s * dy, -s * dx + c * dy, wrap_angle(theta_wk - theta_rad)
+
+
+@njit(cache=True)
+def kanayama(
+    x_e: float,
+    y_e: float,
+    theta_e: float,
+    v_r: float,
+    omega_r: float,
+    k1: float,
+    k2: float,
+    k3: float,
+) -> tuple[float, float]:
+    """Control velocities (v_c [mm/s], ω_c [rad/s]) of the Kanayama law; Eq. (7)."""
+    v_c = v_r * math.cos(theta_e) + k1 * x_e
+    omega_c = omega_r + k2 * v_r * y_e + k3 * v_r * math.sin(theta_e)
+    return v_c, omega_c
+
+
+@njit(cache=True)
+def within_transition(x_mm: float, y_mm: float, x_wk_mm: float, y_wk_mm: float, d_t_mm: float) -> bool:
+    """True when waypoint k is within the transition circle, so the reference moves on; Eq. (8).
+
+    sqrt(x_e² + y_e²) is the robot-to-waypoint distance, whatever the heading.
+    """
+    return math.hypot(x_wk_mm - x_mm, y_wk_mm - y_mm) <= d_t_mm

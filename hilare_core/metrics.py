@@ -1,0 +1,77 @@
+"""The paper's run metrics: cross-track error and velocity errors (design.md §4.6-4.7)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+METRIC_KEYS = (
+    "avg_cross_track_error_mm",
+    "max_cross_track_error_mm",
+    "avg_linear_velocity_error_mm_s",
+    "avg_command_velocity_error_mm_s",
+    "duration_s",
+    "reached_goal",
+    "n_waypoints",
+    "path_length_mm",
+    "distance_travelled_mm",
+    "steps_right",
+    "steps_left",
+    "waypoint_arrival_s",
+)
+
+# Layout of the kernel's summary vector, one slot per scalar the kernel accumulates.
+SUMMARY_FIELDS = (
+    "avg_cross_track_error_mm",
+    "max_cross_track_error_mm",
+    "avg_linear_velocity_error_mm_s",
+    "avg_command_velocity_error_mm_s",
+    "duration_s",
+    "reached_goal",
+    "distance_travelled_mm",
+    "steps_right",
+    "steps_left",
+)
+SUMMARY_INDEX = {name: i for i, name in enumerate(SUMMARY_FIELDS)}
+
+
+@njit(cache=True)
+def cross_track_error(
+    x_mm: float, y_mm: float, ax_mm: float, ay_mm: float, ux: float, uy: float, length_mm: float
+) -> float:
+    """Distance [mm] from (x, y) to the line through the previous and current waypoints.
+
+    The line starts at (ax, ay) with unit direction (ux, uy); a zero-length segment falls back to
+    the distance to its point (paper §3, design.md §4.6).
+    """
+    dx = x_mm - ax_mm
+    dy = y_mm - ay_mm
+    if length_mm == 0.0:
+        return math.hypot(dx, dy)
+    return abs(ux * dy - uy * dx)
+
+
+def path_length_mm(waypoints: np.ndarray) -> float:
+    """Length [mm] of the polyline through the waypoints."""
+    return float(np.sum(np.hypot(*np.diff(waypoints, axis=0).T)))
+
+
+def metrics_dict(summary: np.ndarray, arrivals_s: np.ndarray, waypoints: np.ndarray) -> dict:
+    """The run metrics under their JSON keys, from one kernel summary row and its arrivals."""
+    value = {name: float(summary[i]) for name, i in SUMMARY_INDEX.items()}
+    return {
+        "avg_cross_track_error_mm": value["avg_cross_track_error_mm"],
+        "max_cross_track_error_mm": value["max_cross_track_error_mm"],
+        "avg_linear_velocity_error_mm_s": value["avg_linear_velocity_error_mm_s"],
+        "avg_command_velocity_error_mm_s": value["avg_command_velocity_error_mm_s"],
+        "duration_s": value["duration_s"],
+        "reached_goal": bool(value["reached_goal"]),
+        "n_waypoints": int(len(waypoints)),
+        "path_length_mm": path_length_mm(waypoints),
+        "distance_travelled_mm": value["distance_travelled_mm"],
+        "steps_right": int(value["steps_right"]),
+        "steps_left": int(value["steps_left"]),
+        "waypoint_arrival_s": [float(t) for t in arrivals_s[1:] if not math.isnan(t)],
+    }

@@ -1,0 +1,341 @@
+"""The tick loop: controller every T_lag, step generator and posture update every Δt; Eq. (31).
+
+`simulate` runs one parameter set and returns the full 1 ms trace with the metrics;
+`simulate_batch` runs N parameter sets on one path in parallel and returns the metrics only.
+Both call the same numba kernel, so a batched row equals the single run bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from hilare_core.constraints import limit_angular, limit_linear, limit_motor
+from hilare_core.controller import ControllerParams, kanayama, posture_error, within_transition
+from hilare_core.errors import require, require_finite
+from hilare_core.metrics import SUMMARY_FIELDS, cross_track_error, metrics_dict, path_length_mm
+from hilare_core.paths import default_start_pose, validate_start_pose, validate_waypoints
+from hilare_core.robot import RobotSpec, body_velocity, wheel_rates
+from hilare_core.stepper import step_wheel, stepped_rate
+
+TRACE_COLUMNS = (
+    "t_s",
+    "x_mm",
+    "y_mm",
+    "theta_rad",
+    "v_mm_s",
+    "omega_rad_s",
+    "v_cmd_mm_s",
+    "omega_cmd_rad_s",
+    "steps_right",
+    "steps_left",
+    "waypoint_index",
+    "cross_track_error_mm",
+)
+DEFAULT_VELOCITY_WINDOW_S = 0.05
+_N_SUMMARY = len(SUMMARY_FIELDS)
+
+
+@njit(cache=True)
+def posture_update(
+    x_mm: float, y_mm: float, theta_rad: float, v_mm_s: float, omega_rad_s: float, dt_s: float
+) -> tuple[float, float, float]:
+    """P_{i+1} = P_i + Ṗ_i·Δt with Ṗ_i of Eq. (2); Eq. (31)."""
+    return (
+        x_mm + v_mm_s * math.cos(theta_rad) * dt_s,
+        y_mm + v_mm_s * math.sin(theta_rad) * dt_s,
+        theta_rad + omega_rad_s * dt_s,
+    )
+
+
+@njit(cache=True)
+def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, record):
+    """One run. Returns (trace rows or an empty array, summary vector, arrival time per waypoint).
+
+    robot: [w_T, d_w, β, Δt, a, ticks per control cycle]; ctrl: ControllerParams.as_array().
+    """
+    w_t, d_w, beta, dt, a_max = robot[0], robot[1], robot[2], robot[3], robot[4]
+    control_every = int(robot[5])
+    k1, k2, k3, v_r, omega_r = ctrl[0], ctrl[1], ctrl[2], ctrl[3], ctrl[4]
+    v_min, v_max, omega_min, omega_max, d_t = ctrl[5], ctrl[6], ctrl[7], ctrl[8], ctrl[9]
+
+    n_wp = waypoints.shape[0]
+    seg_ux = np.zeros(n_wp)
+    seg_uy = np.zeros(n_wp)
+    seg_len = np.zeros(n_wp)
+    for k in range(1, n_wp):
+        dx = waypoints[k, 0] - waypoints[k - 1, 0]
+        dy = waypoints[k, 1] - waypoints[k - 1, 1]
+        seg_len[k] = math.hypot(dx, dy)
+        if seg_len[k] > 0.0:
+            seg_ux[k] = dx / seg_len[k]
+            seg_uy[k] = dy / seg_len[k]
+    arrivals = np.full(n_wp, np.nan)
+    arrivals[0] = 0.0
+
+    capacity = min(max_ticks, 65536) if record else 0
+    trace = np.empty((capacity, 12))
+
+    x, y, theta = start_pose[0], start_pose[1], start_pose[2]
+    ring_x = np.empty(window_ticks)
+    ring_y = np.empty(window_ticks)
+    ring_x[0] = x
+    ring_y[0] = y
+
+    k = 1
+    reached = False
+    unmoved_r = 0.0
+    unmoved_l = 0.0
+    wheel_r = 0.0
+    wheel_l = 0.0
+    v_cmd = 0.0
+    omega_cmd = 0.0
+    steps_r = 0
+    steps_l = 0
+    sum_cte = 0.0
+    max_cte = 0.0
+    sum_vel_err = 0.0
+    n_vel = 0
+    sum_cmd_err = 0.0
+    distance = 0.0
+    tick = 0
+    while tick < max_ticks:
+        if tick % control_every == 0:
+            while k < n_wp and within_transition(x, y, waypoints[k, 0], waypoints[k, 1], d_t):
+                arrivals[k] = tick * dt
+                k += 1
+            if k == n_wp:
+                reached = True
+                break
+            x_e, y_e, theta_e = posture_error(x, y, theta, waypoints[k, 0], waypoints[k, 1])
+            v_c, omega_c = kanayama(x_e, y_e, theta_e, v_r, omega_r, k1, k2, k3)
+            v_im = limit_linear(v_c, v_min, v_max)
+            omega_im = limit_angular(omega_c, omega_min, omega_max)
+            v_cmd, omega_cmd = limit_motor(v_im, omega_im, w_t, a_max)
+            wheel_r, wheel_l = wheel_rates(v_cmd, omega_cmd, w_t, d_w)
+
+        unmoved_r, step_r = step_wheel(unmoved_r, wheel_r, dt, beta)
+        unmoved_l, step_l = step_wheel(unmoved_l, wheel_l, dt, beta)
+        steps_r += step_r
+        steps_l += step_l
+        v, omega = body_velocity(
+            stepped_rate(step_r, dt, beta), stepped_rate(step_l, dt, beta), w_t, d_w
+        )
+        x, y, theta = posture_update(x, y, theta, v, omega, dt)
+        tick += 1
+
+        cte = cross_track_error(
+            x, y, waypoints[k - 1, 0], waypoints[k - 1, 1], seg_ux[k], seg_uy[k], seg_len[k]
+        )
+        sum_cte += cte
+        if cte > max_cte:
+            max_cte = cte
+        sum_cmd_err += abs(v_cmd - v_r)
+        distance += abs(v) * dt
+        slot = tick % window_ticks
+        if tick >= window_ticks:
+            v_measured = math.hypot(x - ring_x[slot], y - ring_y[slot]) / (window_ticks * dt)
+            sum_vel_err += abs(v_measured - v_r)
+            n_vel += 1
+        ring_x[slot] = x
+        ring_y[slot] = y
+
+        if record:
+            if tick > capacity:
+                grown = np.empty((min(2 * capacity, max_ticks), 12))
+                grown[:capacity] = trace
+                trace = grown
+                capacity = grown.shape[0]
+            row = trace[tick - 1]
+            row[0] = tick * dt
+            row[1] = x
+            row[2] = y
+            row[3] = theta
+            row[4] = v
+            row[5] = omega
+            row[6] = v_cmd
+            row[7] = omega_cmd
+            row[8] = steps_r
+            row[9] = steps_l
+            row[10] = k
+            row[11] = cte
+
+    summary = np.zeros(_N_SUMMARY)
+    if tick > 0:
+        summary[0] = sum_cte / tick
+        summary[3] = sum_cmd_err / tick
+    summary[1] = max_cte
+    if n_vel > 0:
+        summary[2] = sum_vel_err / n_vel
+    summary[4] = tick * dt
+    summary[5] = 1.0 if reached else 0.0
+    summary[6] = distance
+    summary[7] = steps_r
+    summary[8] = steps_l
+    return trace[:tick], summary, arrivals
+
+
+@njit(cache=True, parallel=True)
+def _kernel_batch(waypoints, start_pose, robot, ctrl_sets, window_ticks, max_ticks):
+    """Runs row i of ctrl_sets for at most max_ticks[i] ticks on one path.
+
+    Returns (summaries (N, S), arrivals (N, n)).
+    """
+    n_sets = ctrl_sets.shape[0]
+    summaries = np.empty((n_sets, _N_SUMMARY))
+    arrivals = np.empty((n_sets, waypoints.shape[0]))
+    for i in prange(n_sets):
+        _, summary, arrival = _kernel(
+            waypoints, start_pose, robot, ctrl_sets[i], window_ticks, max_ticks[i], False
+        )
+        summaries[i] = summary
+        arrivals[i] = arrival
+    return summaries, arrivals
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """One run: its inputs, the per-tick trace (rows = ticks, columns = TRACE_COLUMNS), metrics."""
+
+    waypoints: np.ndarray
+    start_pose: tuple[float, float, float]
+    robot: RobotSpec
+    params: ControllerParams
+    velocity_window_s: float
+    trace: np.ndarray
+    metrics: dict
+
+    def column(self, name: str) -> np.ndarray:
+        """One trace column by its name in TRACE_COLUMNS."""
+        return self.trace[:, TRACE_COLUMNS.index(name)]
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """N runs on one path: a summary row and the waypoint arrival times of each."""
+
+    waypoints: np.ndarray
+    summaries: np.ndarray
+    arrivals_s: np.ndarray
+
+    def metric(self, name: str) -> np.ndarray:
+        """One summary metric (a key of SUMMARY_FIELDS) for all N runs, shape (N,)."""
+        return self.summaries[:, SUMMARY_FIELDS.index(name)]
+
+    def metrics(self, i: int) -> dict:
+        """The metrics of run i, with the same keys and values as `simulate(...).metrics`."""
+        return metrics_dict(self.summaries[i], self.arrivals_s[i], self.waypoints)
+
+
+def timeout_s(waypoints: np.ndarray, start_pose: tuple, v_r_mm_s: float) -> float:
+    """Time after which a run that has not arrived stops: 2 × path length / v_r + 20 s."""
+    lead_in = math.hypot(waypoints[0, 0] - start_pose[0], waypoints[0, 1] - start_pose[1])
+    return 2.0 * (lead_in + path_length_mm(waypoints)) / v_r_mm_s + 20.0
+
+
+def _check_start_pose(start_pose, waypoints: np.ndarray) -> tuple[float, float, float]:
+    return default_start_pose(waypoints) if start_pose is None else validate_start_pose(start_pose)
+
+
+def _window_ticks(velocity_window_s: float, robot: RobotSpec) -> int:
+    window = require_finite("velocity_window_s", velocity_window_s)
+    require(
+        robot.dt_s <= window <= 10.0,
+        "velocity_window_s",
+        f"must be between dt_s ({robot.dt_s}) and 10 s, got {velocity_window_s}",
+    )
+    return max(1, int(round(window / robot.dt_s)))
+
+
+def _robot_array(robot: RobotSpec) -> np.ndarray:
+    return np.array(
+        [
+            robot.track_width_mm,
+            robot.wheel_diameter_mm,
+            robot.step_angle_rad,
+            robot.dt_s,
+            robot.max_linear_mm_s,
+            robot.control_every_ticks,
+        ]
+    )
+
+
+def _max_ticks(duration_s: float, robot: RobotSpec) -> int:
+    return int(math.ceil(duration_s / robot.dt_s))
+
+
+def simulate(
+    waypoints,
+    *,
+    start_pose=None,
+    robot: RobotSpec | None = None,
+    params: ControllerParams | None = None,
+    velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S,
+    max_duration_s: float | None = None,
+) -> SimulationResult:
+    """Track the waypoints from start_pose (default: waypoint 0 facing waypoint 1).
+
+    Args:
+        waypoints: (n, 2) waypoints [mm]; waypoint 0 is the start.
+        start_pose: (x [mm], y [mm], θ [rad]).
+        robot, params: robot and controller; default the paper's (Table 1, optimized set).
+        velocity_window_s: trailing window of the measured linear velocity [s].
+        max_duration_s: stop after this time [s]; default `timeout_s`.
+    """
+    points = validate_waypoints(waypoints)
+    robot = robot or RobotSpec()
+    params = params or ControllerParams()
+    pose = _check_start_pose(start_pose, points)
+    window = _window_ticks(velocity_window_s, robot)
+    duration = max_duration_s or timeout_s(points, pose, params.v_r_mm_s)
+    trace, summary, arrivals = _kernel(
+        points,
+        np.array(pose),
+        _robot_array(robot),
+        params.as_array(),
+        window,
+        _max_ticks(duration, robot),
+        True,
+    )
+    return SimulationResult(
+        waypoints=points,
+        start_pose=pose,
+        robot=robot,
+        params=params,
+        velocity_window_s=float(velocity_window_s),
+        trace=trace,
+        metrics=metrics_dict(summary, arrivals, points),
+    )
+
+
+def simulate_batch(
+    waypoints,
+    param_sets,
+    *,
+    start_pose=None,
+    robot: RobotSpec | None = None,
+    velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S,
+) -> BatchResult:
+    """Run many controller parameter sets on one path in parallel; metrics only.
+
+    Args:
+        waypoints: (n, 2) waypoints [mm].
+        param_sets: a sequence of ControllerParams, or an (N, 10) array whose columns are
+            CONTROLLER_FIELDS (rows are validated by building ControllerParams).
+    """
+    points = validate_waypoints(waypoints)
+    robot = robot or RobotSpec()
+    sets = [p if isinstance(p, ControllerParams) else ControllerParams(*p) for p in param_sets]
+    pose = _check_start_pose(start_pose, points)
+    ctrl = np.array([p.as_array() for p in sets]).reshape(len(sets), -1)
+    max_ticks = np.array(
+        [_max_ticks(timeout_s(points, pose, p.v_r_mm_s), robot) for p in sets], dtype=np.int64
+    )
+    summaries, arrivals = _kernel_batch(
+        points, np.array(pose), _robot_array(robot), ctrl, _window_ticks(velocity_window_s, robot),
+        max_ticks,
+    )
+    return BatchResult(waypoints=points, summaries=summaries, arrivals_s=arrivals)
