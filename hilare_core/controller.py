@@ -104,7 +104,9 @@ def kanayama(
 
 
 @njit(cache=True)
-def within_transition(x_mm: float, y_mm: float, x_wk_mm: float, y_wk_mm: float, d_t_mm: float) -> bool:
+def within_transition(
+    x_mm: float, y_mm: float, x_wk_mm: float, y_wk_mm: float, d_t_mm: float
+) -> bool:
     """True when waypoint k is within the transition circle, so the reference moves on; Eq. (8).
 
     sqrt(x_e² + y_e²) is the robot-to-waypoint distance, whatever the heading.

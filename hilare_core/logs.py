@@ -45,7 +45,9 @@ def log_json_document(result: SimulationResult) -> dict:
     columns = {}
     for i, name in enumerate(TRACE_COLUMNS):
         values = result.trace[:, i]
-        columns[name] = values.astype(np.int64).tolist() if name in _INTEGER_COLUMNS else values.tolist()
+        columns[name] = (
+            values.astype(np.int64).tolist() if name in _INTEGER_COLUMNS else values.tolist()
+        )
     return {**log_metadata(result), "columns": columns}
 
 

@@ -68,7 +68,9 @@ def default_start_pose(waypoints: np.ndarray) -> tuple[float, float, float]:
     return float(x0), float(y0), math.atan2(y1 - y0, x1 - x0)
 
 
-def parse_waypoints_json(text: str, source: str = "waypoints file") -> tuple[np.ndarray, tuple | None]:
+def parse_waypoints_json(
+    text: str, source: str = "waypoints file"
+) -> tuple[np.ndarray, tuple | None]:
     """(waypoints, start_pose or None) from `{"waypoints": [[x, y], ...], "start_pose": [x, y, θ]}`."""
     try:
         data = json.loads(text)

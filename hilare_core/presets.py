@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from hilare_core.errors import InputError
+from hilare_core.paths import default_start_pose
 
 
 @dataclass(frozen=True)
@@ -44,9 +44,68 @@ def _rectangle() -> Preset:
     )
 
 
+def _so() -> Preset:
+    # One forward stroke: the S from its top right, a loop under it, then the o clockwise with
+    # an exit tail; 43 waypoints like the paper's hand-drawn word (§4.2.3).
+    stroke = [
+        (470, 1030),
+        (431, 1082),
+        (371, 1108),
+        (305, 1106),
+        (249, 1074),
+        (225, 1013),
+        (245, 952),
+        (295, 909),
+        (354, 881),
+        (411, 847),
+        (456, 799),
+        (478, 737),
+        (474, 672),
+        (444, 614),
+        (391, 575),
+        (328, 555),
+        (262, 553),
+        (205, 582),
+        (152, 611),
+        (120, 557),
+        (146, 499),
+        (206, 472),
+        (272, 471),
+        (337, 479),
+        (401, 498),
+        (461, 525),
+        (514, 564),
+        (546, 621),
+        (565, 684),
+        (600, 739),
+        (661, 760),
+        (718, 730),
+        (738, 668),
+        (721, 605),
+        (671, 564),
+        (607, 569),
+        (567, 619),
+        (569, 684),
+        (604, 739),
+        (664, 766),
+        (729, 776),
+        (795, 773),
+        (860, 760),
+    ]
+    points = np.array(stroke, dtype=float)
+    return Preset(
+        "so",
+        'The cursive word "So" as one connected stroke of 43 waypoints, drivable forward '
+        "(the paper's cursive-script experiment, §4.2.3).",
+        points,
+        default_start_pose(points),
+    )
+
+
 _BUILDERS: dict[str, Callable[[], Preset]] = {
     "step": _step,
     "rectangle": _rectangle,
+    "so": _so,
 }
 
 
@@ -60,5 +119,7 @@ def get_preset(name: str) -> Preset:
     try:
         builder = _BUILDERS[name]
     except KeyError:
-        raise InputError("preset", f"unknown preset {name!r}; choose one of {', '.join(_BUILDERS)}") from None
+        raise InputError(
+            "preset", f"unknown preset {name!r}; choose one of {', '.join(_BUILDERS)}"
+        ) from None
     return builder()

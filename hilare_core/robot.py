@@ -84,7 +84,10 @@ def motor_limit_mm_s(wheel_diameter_mm: float, motor_max_rad_s: float) -> float:
 
 @njit(cache=True)
 def body_velocity(
-    omega_right_rad_s: float, omega_left_rad_s: float, track_width_mm: float, wheel_diameter_mm: float
+    omega_right_rad_s: float,
+    omega_left_rad_s: float,
+    track_width_mm: float,
+    wheel_diameter_mm: float,
 ) -> tuple[float, float]:
     """(v [mm/s], ω [rad/s]) of the body from the wheel rates (right, left); Eq. (3)."""
     v = wheel_diameter_mm / 4.0 * (omega_right_rad_s + omega_left_rad_s)

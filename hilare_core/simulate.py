@@ -55,10 +55,13 @@ def posture_update(
 def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, record):
     """One run. Returns (trace rows or an empty array, summary vector, arrival time per waypoint).
 
-    robot: [w_T, d_w, β, Δt, a, ticks per control cycle]; ctrl: ControllerParams.as_array().
+    robot: [w_T, d_w, β, Δt, a, ticks per control cycle, ticks per second];
+    ctrl: ControllerParams.as_array(). Times are tick / (ticks per second), so 1 ms ticks give
+    times without rounding noise.
     """
     w_t, d_w, beta, dt, a_max = robot[0], robot[1], robot[2], robot[3], robot[4]
     control_every = int(robot[5])
+    rate = robot[6]
     k1, k2, k3, v_r, omega_r = ctrl[0], ctrl[1], ctrl[2], ctrl[3], ctrl[4]
     v_min, v_max, omega_min, omega_max, d_t = ctrl[5], ctrl[6], ctrl[7], ctrl[8], ctrl[9]
 
@@ -105,7 +108,7 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, record)
     while tick < max_ticks:
         if tick % control_every == 0:
             while k < n_wp and within_transition(x, y, waypoints[k, 0], waypoints[k, 1], d_t):
-                arrivals[k] = tick * dt
+                arrivals[k] = tick / rate
                 k += 1
             if k == n_wp:
                 reached = True
@@ -150,7 +153,7 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, record)
                 trace = grown
                 capacity = grown.shape[0]
             row = trace[tick - 1]
-            row[0] = tick * dt
+            row[0] = tick / rate
             row[1] = x
             row[2] = y
             row[3] = theta
@@ -170,7 +173,7 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, record)
     summary[1] = max_cte
     if n_vel > 0:
         summary[2] = sum_vel_err / n_vel
-    summary[4] = tick * dt
+    summary[4] = tick / rate
     summary[5] = 1.0 if reached else 0.0
     summary[6] = distance
     summary[7] = steps_r
@@ -259,6 +262,7 @@ def _robot_array(robot: RobotSpec) -> np.ndarray:
             robot.dt_s,
             robot.max_linear_mm_s,
             robot.control_every_ticks,
+            1.0 / robot.dt_s,
         ]
     )
 
@@ -335,7 +339,11 @@ def simulate_batch(
         [_max_ticks(timeout_s(points, pose, p.v_r_mm_s), robot) for p in sets], dtype=np.int64
     )
     summaries, arrivals = _kernel_batch(
-        points, np.array(pose), _robot_array(robot), ctrl, _window_ticks(velocity_window_s, robot),
+        points,
+        np.array(pose),
+        _robot_array(robot),
+        ctrl,
+        _window_ticks(velocity_window_s, robot),
         max_ticks,
     )
     return BatchResult(waypoints=points, summaries=summaries, arrivals_s=arrivals)

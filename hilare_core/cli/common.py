@@ -56,4 +56,3 @@ def load_params_file(path: str) -> dict[str, float]:
         data = data["params"]
     require(isinstance(data, dict), "--params", f"{path} must hold a JSON object of parameters")
     return {str(k): require_finite(str(k), v) for k, v in data.items()}
-

@@ -23,7 +23,11 @@ def run(args: argparse.Namespace) -> int:
             print_json(
                 {
                     "presets": [
-                        {"name": p.name, "description": p.description, "n_waypoints": len(p.waypoints)}
+                        {
+                            "name": p.name,
+                            "description": p.description,
+                            "n_waypoints": len(p.waypoints),
+                        }
                         for p in presets
                     ]
                 }
