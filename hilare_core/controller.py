@@ -1,4 +1,4 @@
-"""The tracking controller: posture error Eq. (5)-(6), Kanayama law Eq. (7), waypoint switch Eq. (8)."""
+"""The tracking controller: posture error Eq. (5)-(6), Kanayama law Eq. (7), switch Eq. (8)."""
 
 from __future__ import annotations
 

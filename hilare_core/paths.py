@@ -71,7 +71,10 @@ def default_start_pose(waypoints: np.ndarray) -> tuple[float, float, float]:
 def parse_waypoints_json(
     text: str, source: str = "waypoints file"
 ) -> tuple[np.ndarray, tuple | None]:
-    """(waypoints, start_pose or None) from `{"waypoints": [[x, y], ...], "start_pose": [x, y, θ]}`."""
+    """(waypoints, start_pose or None) from the JSON waypoint-file format.
+
+    The format is `{"waypoints": [[x, y], ...], "start_pose": [x, y, θ]}`, start_pose optional.
+    """
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -13,7 +13,8 @@ def step_wheel(
 
     The wheel's share of the tick, ω·Δt (Eq. 26 spread over the Δt ticks of T_lag), is added to
     the unmoved angle (Eq. 27); a step fires at +β, or a reverse step at -β (Eq. 28), and is
-    subtracted (Eq. 29). At most one step per tick: the tick period Δt = c / f is the timer's (Eq. 25).
+    subtracted (Eq. 29). At most one step per tick, whose period Δt = c / f is the timer's
+    (Eq. 25).
     """
     unmoved = unmoved_rad + omega_wheel_rad_s * dt_s
     if unmoved >= beta_rad:
