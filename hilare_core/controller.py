@@ -65,32 +65,30 @@ CONTROLLER_FIELDS = tuple(ControllerParams.__dataclass_fields__)
 
 
 @njit(cache=True)
-def wrap_angle(angle_rad: float) -> float:
-    """The angle wrapped to [-π, π]."""
-    return math.atan2(math.sin(angle_rad), math.cos(angle_rad))
-
-
-@njit(cache=True)
 def posture_error(
-    x_mm: float, y_mm: float, theta_rad: float, x_wk_mm: float, y_wk_mm: float
-) -> tuple[float, float, float]:
-    """(x_e, y_e, θ_e) of waypoint k in the robot frame; Eq. (5), with θ_wk of Eq. (6).
+    x_mm: float, y_mm: float, cos_theta: float, sin_theta: float, x_wk_mm: float, y_wk_mm: float
+) -> tuple[float, float, float, float]:
+    """(x_e, y_e, cos θ_e, sin θ_e) of waypoint k in the robot frame; Eq. (5) and (6).
 
-    θ_e = θ_wk - θ is wrapped to [-π, π]; θ itself may have accumulated turns.
+    θ_e = θ_wk - θ with θ_wk the bearing of the waypoint (Eq. 6) enters Eq. (7) only through its
+    cosine and sine, which are x_e / d and y_e / d (d the distance to the waypoint), so no angle
+    is computed; θ_e = atan2(sin θ_e, cos θ_e) lies in [-π, π]. d must be > 0 (Eq. 8 switches
+    the waypoint before the robot reaches it).
     """
     dx = x_wk_mm - x_mm
     dy = y_wk_mm - y_mm
-    c = math.cos(theta_rad)
-    s = math.sin(theta_rad)
-    theta_wk = math.atan2(dy, dx)
-    return c * dx + s * dy, -s * dx + c * dy, wrap_angle(theta_wk - theta_rad)
+    x_e = cos_theta * dx + sin_theta * dy
+    y_e = -sin_theta * dx + cos_theta * dy
+    distance = math.sqrt(dx * dx + dy * dy)
+    return x_e, y_e, x_e / distance, y_e / distance
 
 
 @njit(cache=True)
 def kanayama(
     x_e: float,
     y_e: float,
-    theta_e: float,
+    cos_theta_e: float,
+    sin_theta_e: float,
     v_r: float,
     omega_r: float,
     k1: float,
@@ -98,8 +96,8 @@ def kanayama(
     k3: float,
 ) -> tuple[float, float]:
     """Control velocities (v_c [mm/s], ω_c [rad/s]) of the Kanayama law; Eq. (7)."""
-    v_c = v_r * math.cos(theta_e) + k1 * x_e
-    omega_c = omega_r + k2 * v_r * y_e + k3 * v_r * math.sin(theta_e)
+    v_c = v_r * cos_theta_e + k1 * x_e
+    omega_c = omega_r + k2 * v_r * y_e + k3 * v_r * sin_theta_e
     return v_c, omega_c
 
 
@@ -109,6 +107,8 @@ def within_transition(
 ) -> bool:
     """True when waypoint k is within the transition circle, so the reference moves on; Eq. (8).
 
-    sqrt(x_e² + y_e²) is the robot-to-waypoint distance, whatever the heading.
+    sqrt(x_e² + y_e²) is the robot-to-waypoint distance whatever the heading; compared squared.
     """
-    return math.hypot(x_wk_mm - x_mm, y_wk_mm - y_mm) <= d_t_mm
+    dx = x_wk_mm - x_mm
+    dy = y_wk_mm - y_mm
+    return dx * dx + dy * dy <= d_t_mm * d_t_mm

@@ -37,23 +37,40 @@ TRACE_COLUMNS = (
 )
 DEFAULT_VELOCITY_WINDOW_S = 0.05
 _N_SUMMARY = len(SUMMARY_FIELDS)
+MAX_DURATION_S = 3600.0
 
 
 @njit(cache=True)
 def posture_update(
-    x_mm: float, y_mm: float, theta_rad: float, v_mm_s: float, omega_rad_s: float, dt_s: float
-) -> tuple[float, float, float]:
-    """P_{i+1} = P_i + Ṗ_i·Δt with Ṗ_i of Eq. (2); Eq. (31)."""
-    return (
-        x_mm + v_mm_s * math.cos(theta_rad) * dt_s,
-        y_mm + v_mm_s * math.sin(theta_rad) * dt_s,
-        theta_rad + omega_rad_s * dt_s,
-    )
+    x_mm: float,
+    y_mm: float,
+    theta_rad: float,
+    cos_theta: float,
+    sin_theta: float,
+    v_mm_s: float,
+    omega_rad_s: float,
+    dt_s: float,
+) -> tuple[float, float, float, float, float]:
+    """P_{i+1} = P_i + Ṗ_i·Δt with Ṗ_i of Eq. (2); Eq. (31).
+
+    Takes and returns (x, y, θ, cos θ, sin θ): the cosine and sine are recomputed only when θ
+    changes, which is exactly cos(θ), sin(θ) at a fraction of the cost.
+    """
+    x_mm += v_mm_s * cos_theta * dt_s
+    y_mm += v_mm_s * sin_theta * dt_s
+    if omega_rad_s != 0.0:
+        theta_rad += omega_rad_s * dt_s
+        cos_theta = math.cos(theta_rad)
+        sin_theta = math.sin(theta_rad)
+    return x_mm, y_mm, theta_rad, cos_theta, sin_theta
 
 
 @njit(cache=True)
-def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, record):
-    """One run. Returns (trace rows or an empty array, summary vector, arrival time per waypoint).
+def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace):
+    """One run. Returns (trace rows, summary vector, arrival time per waypoint).
+
+    trace: a (max_ticks, 12) buffer the rows are written to, or a (0, 12) array for no trace
+    (allocated by the caller: numpy maps large buffers in huge pages, numba would not).
 
     robot: [w_T, d_w, β, Δt, a, ticks per control cycle, ticks per second];
     ctrl: ControllerParams.as_array(). Times are tick / (ticks per second), so 1 ms ticks give
@@ -79,14 +96,16 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, record)
     arrivals = np.full(n_wp, np.nan)
     arrivals[0] = 0.0
 
-    capacity = min(max_ticks, 65536) if record else 0
-    trace = np.empty((capacity, 12))
+    record = trace.shape[0] > 0
 
     x, y, theta = start_pose[0], start_pose[1], start_pose[2]
+    cos_t, sin_t = math.cos(theta), math.sin(theta)
     ring_x = np.empty(window_ticks)
     ring_y = np.empty(window_ticks)
     ring_x[0] = x
     ring_y[0] = y
+    slot = 0  # tick % window_ticks
+    window_s = window_ticks * dt
 
     k = 1
     reached = False
@@ -98,6 +117,9 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, record)
     omega_cmd = 0.0
     steps_r = 0
     steps_l = 0
+    cte = cross_track_error(
+        x, y, waypoints[0, 0], waypoints[0, 1], seg_ux[1], seg_uy[1], seg_len[1]
+    )
     sum_cte = 0.0
     max_cte = 0.0
     sum_vel_err = 0.0
@@ -105,66 +127,75 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, record)
     sum_cmd_err = 0.0
     distance = 0.0
     tick = 0
+    until_control = 0  # ticks to the next control instant
     while tick < max_ticks:
-        if tick % control_every == 0:
+        k_before = k
+        if until_control == 0:
+            until_control = control_every
             while k < n_wp and within_transition(x, y, waypoints[k, 0], waypoints[k, 1], d_t):
                 arrivals[k] = tick / rate
                 k += 1
             if k == n_wp:
                 reached = True
                 break
-            x_e, y_e, theta_e = posture_error(x, y, theta, waypoints[k, 0], waypoints[k, 1])
-            v_c, omega_c = kanayama(x_e, y_e, theta_e, v_r, omega_r, k1, k2, k3)
+            x_e, y_e, cos_e, sin_e = posture_error(
+                x, y, cos_t, sin_t, waypoints[k, 0], waypoints[k, 1]
+            )
+            v_c, omega_c = kanayama(x_e, y_e, cos_e, sin_e, v_r, omega_r, k1, k2, k3)
             v_im = limit_linear(v_c, v_min, v_max)
             omega_im = limit_angular(omega_c, omega_min, omega_max)
             v_cmd, omega_cmd = limit_motor(v_im, omega_im, w_t, a_max)
             wheel_r, wheel_l = wheel_rates(v_cmd, omega_cmd, w_t, d_w)
+        until_control -= 1
 
         unmoved_r, step_r = step_wheel(unmoved_r, wheel_r, dt, beta)
         unmoved_l, step_l = step_wheel(unmoved_l, wheel_l, dt, beta)
-        steps_r += step_r
-        steps_l += step_l
-        v, omega = body_velocity(
-            stepped_rate(step_r, dt, beta), stepped_rate(step_l, dt, beta), w_t, d_w
-        )
-        x, y, theta = posture_update(x, y, theta, v, omega, dt)
+        v = 0.0
+        omega = 0.0
+        if step_r != 0 or step_l != 0:
+            steps_r += step_r
+            steps_l += step_l
+            v, omega = body_velocity(
+                stepped_rate(step_r, dt, beta), stepped_rate(step_l, dt, beta), w_t, d_w
+            )
+            x, y, theta, cos_t, sin_t = posture_update(x, y, theta, cos_t, sin_t, v, omega, dt)
+            distance += abs(v) * dt
+            k_before = -1  # the pose moved: the cross-track error changes
+        if k != k_before:
+            cte = cross_track_error(
+                x, y, waypoints[k - 1, 0], waypoints[k - 1, 1], seg_ux[k], seg_uy[k], seg_len[k]
+            )
         tick += 1
 
-        cte = cross_track_error(
-            x, y, waypoints[k - 1, 0], waypoints[k - 1, 1], seg_ux[k], seg_uy[k], seg_len[k]
-        )
         sum_cte += cte
         if cte > max_cte:
             max_cte = cte
         sum_cmd_err += abs(v_cmd - v_r)
-        distance += abs(v) * dt
-        slot = tick % window_ticks
+        slot += 1
+        if slot == window_ticks:
+            slot = 0
         if tick >= window_ticks:
-            v_measured = math.hypot(x - ring_x[slot], y - ring_y[slot]) / (window_ticks * dt)
-            sum_vel_err += abs(v_measured - v_r)
+            dx = x - ring_x[slot]
+            dy = y - ring_y[slot]
+            sum_vel_err += abs(math.sqrt(dx * dx + dy * dy) / window_s - v_r)
             n_vel += 1
         ring_x[slot] = x
         ring_y[slot] = y
 
         if record:
-            if tick > capacity:
-                grown = np.empty((min(2 * capacity, max_ticks), 12))
-                grown[:capacity] = trace
-                trace = grown
-                capacity = grown.shape[0]
-            row = trace[tick - 1]
-            row[0] = tick / rate
-            row[1] = x
-            row[2] = y
-            row[3] = theta
-            row[4] = v
-            row[5] = omega
-            row[6] = v_cmd
-            row[7] = omega_cmd
-            row[8] = steps_r
-            row[9] = steps_l
-            row[10] = k
-            row[11] = cte
+            i = tick - 1
+            trace[i, 0] = tick / rate
+            trace[i, 1] = x
+            trace[i, 2] = y
+            trace[i, 3] = theta
+            trace[i, 4] = v
+            trace[i, 5] = omega
+            trace[i, 6] = v_cmd
+            trace[i, 7] = omega_cmd
+            trace[i, 8] = steps_r
+            trace[i, 9] = steps_l
+            trace[i, 10] = k
+            trace[i, 11] = cte
 
     summary = np.zeros(_N_SUMMARY)
     if tick > 0:
@@ -188,11 +219,12 @@ def _kernel_batch(waypoints, start_pose, robot, ctrl_sets, window_ticks, max_tic
     Returns (summaries (N, S), arrivals (N, n)).
     """
     n_sets = ctrl_sets.shape[0]
+    no_trace = np.empty((0, 12))
     summaries = np.empty((n_sets, _N_SUMMARY))
     arrivals = np.empty((n_sets, waypoints.shape[0]))
     for i in prange(n_sets):
         _, summary, arrival = _kernel(
-            waypoints, start_pose, robot, ctrl_sets[i], window_ticks, max_ticks[i], False
+            waypoints, start_pose, robot, ctrl_sets[i], window_ticks, max_ticks[i], no_trace
         )
         summaries[i] = summary
         arrivals[i] = arrival
@@ -271,6 +303,48 @@ def _max_ticks(duration_s: float, robot: RobotSpec) -> int:
     return int(math.ceil(duration_s / robot.dt_s))
 
 
+def kernel_arguments(
+    waypoints,
+    start_pose,
+    robot: RobotSpec,
+    params: ControllerParams,
+    velocity_window_s: float,
+    max_duration_s: float | None = None,
+) -> dict:
+    """Validated keyword arguments of the single-run kernel `_kernel`, with a trace buffer.
+
+    max_duration_s defaults to `timeout_s` of the path. The buffer is virtual memory: only the
+    rows the run writes are ever mapped in.
+    """
+    points = validate_waypoints(waypoints)
+    pose = _check_start_pose(start_pose, points)
+    if max_duration_s is None:
+        timeout = timeout_s(points, pose, params.v_r_mm_s)
+        require(
+            timeout <= MAX_DURATION_S,
+            "waypoints",
+            f"path too long: its timeout of {timeout:.0f} s (2 × length / v_r + 20 s) exceeds "
+            f"{MAX_DURATION_S:.0f} s",
+        )
+        max_duration_s = timeout
+    duration = require_finite("max_duration_s", max_duration_s)
+    require(
+        0 < duration <= MAX_DURATION_S,
+        "max_duration_s",
+        f"must be > 0 and <= {MAX_DURATION_S:.0f} s, got {max_duration_s}",
+    )
+    max_ticks = _max_ticks(duration, robot)
+    return {
+        "waypoints": points,
+        "start_pose": np.array(pose),
+        "robot": _robot_array(robot),
+        "ctrl": params.as_array(),
+        "window_ticks": _window_ticks(velocity_window_s, robot),
+        "max_ticks": max_ticks,
+        "trace": np.empty((max_ticks, len(TRACE_COLUMNS))),
+    }
+
+
 def simulate(
     waypoints,
     *,
@@ -289,29 +363,18 @@ def simulate(
         velocity_window_s: trailing window of the measured linear velocity [s].
         max_duration_s: stop after this time [s]; default `timeout_s`.
     """
-    points = validate_waypoints(waypoints)
     robot = robot or RobotSpec()
     params = params or ControllerParams()
-    pose = _check_start_pose(start_pose, points)
-    window = _window_ticks(velocity_window_s, robot)
-    duration = max_duration_s or timeout_s(points, pose, params.v_r_mm_s)
-    trace, summary, arrivals = _kernel(
-        points,
-        np.array(pose),
-        _robot_array(robot),
-        params.as_array(),
-        window,
-        _max_ticks(duration, robot),
-        True,
-    )
+    args = kernel_arguments(waypoints, start_pose, robot, params, velocity_window_s, max_duration_s)
+    trace, summary, arrivals = _kernel(**args)
     return SimulationResult(
-        waypoints=points,
-        start_pose=pose,
+        waypoints=args["waypoints"],
+        start_pose=tuple(float(v) for v in args["start_pose"]),
         robot=robot,
         params=params,
         velocity_window_s=float(velocity_window_s),
         trace=trace,
-        metrics=metrics_dict(summary, arrivals, points),
+        metrics=metrics_dict(summary, arrivals, args["waypoints"]),
     )
 
 
@@ -330,20 +393,18 @@ def simulate_batch(
         param_sets: a sequence of ControllerParams, or an (N, 10) array whose columns are
             CONTROLLER_FIELDS (rows are validated by building ControllerParams).
     """
-    points = validate_waypoints(waypoints)
     robot = robot or RobotSpec()
     sets = [p if isinstance(p, ControllerParams) else ControllerParams(*p) for p in param_sets]
-    pose = _check_start_pose(start_pose, points)
-    ctrl = np.array([p.as_array() for p in sets]).reshape(len(sets), -1)
-    max_ticks = np.array(
-        [_max_ticks(timeout_s(points, pose, p.v_r_mm_s), robot) for p in sets], dtype=np.int64
-    )
+    require(len(sets) > 0, "param_sets", "needs at least one parameter set")
+    args = kernel_arguments(waypoints, start_pose, robot, sets[0], velocity_window_s)
+    points, pose = args["waypoints"], tuple(args["start_pose"])
+    max_ticks = [_max_ticks(timeout_s(points, pose, p.v_r_mm_s), robot) for p in sets]
     summaries, arrivals = _kernel_batch(
         points,
-        np.array(pose),
-        _robot_array(robot),
-        ctrl,
-        _window_ticks(velocity_window_s, robot),
-        max_ticks,
+        args["start_pose"],
+        args["robot"],
+        np.array([p.as_array() for p in sets]),
+        args["window_ticks"],
+        np.array(max_ticks, dtype=np.int64),
     )
     return BatchResult(waypoints=points, summaries=summaries, arrivals_s=arrivals)

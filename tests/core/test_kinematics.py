@@ -3,11 +3,11 @@
 import math
 
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from hilare_core.constraints import limit_angular, limit_linear, limit_motor
-from hilare_core.controller import ControllerParams, kanayama, posture_error, wrap_angle
+from hilare_core.controller import ControllerParams, kanayama, posture_error
 from hilare_core.errors import InputError
 from hilare_core.robot import RobotSpec, body_velocity, wheel_rates
 from hilare_core.stepper import step_wheel
@@ -30,24 +30,24 @@ def test_wheel_rates_of_a_pure_forward_and_a_pure_turn():
 
 
 def test_posture_error_of_a_waypoint_ahead_and_to_the_left():
-    x_e, y_e, theta_e = posture_error(0.0, 0.0, math.pi / 2, 0.0, 100.0)
-    assert x_e == pytest.approx(100.0) and y_e == pytest.approx(0.0, abs=1e-12)
-    assert theta_e == pytest.approx(0.0)
-    x_e, y_e, theta_e = posture_error(0.0, 0.0, 0.0, 0.0, 100.0)
-    assert x_e == pytest.approx(0.0, abs=1e-12) and y_e == pytest.approx(100.0)
-    assert theta_e == pytest.approx(math.pi / 2)
+    # Facing +y, the waypoint 100 mm ahead: x_e = 100, y_e = 0, θ_e = 0.
+    assert posture_error(0.0, 0.0, 0.0, 1.0, 0.0, 100.0) == pytest.approx((100, 0, 1, 0))
+    # Facing +x, the waypoint 100 mm to the left: x_e = 0, y_e = 100, θ_e = π/2.
+    assert posture_error(0.0, 0.0, 1.0, 0.0, 0.0, 100.0) == pytest.approx((0, 100, 0, 1))
 
 
-@given(st.floats(-100, 100))
-def test_wrap_angle_lands_in_minus_pi_to_pi_and_keeps_the_direction(angle):
-    wrapped = wrap_angle(angle)
-    assert -math.pi <= wrapped <= math.pi
-    assert math.cos(wrapped) == pytest.approx(math.cos(angle), abs=1e-9)
-    assert math.sin(wrapped) == pytest.approx(math.sin(angle), abs=1e-9)
+@given(theta=st.floats(-20, 20), x=finite, y=finite)
+def test_posture_error_cosine_and_sine_are_those_of_bearing_minus_heading(theta, x, y):
+    assume(math.hypot(x, y) > 1e-3)
+    x_e, y_e, cos_e, sin_e = posture_error(0.0, 0.0, math.cos(theta), math.sin(theta), x, y)
+    theta_e = math.atan2(y, x) - theta  # Eq. (6) minus the heading
+    assert cos_e == pytest.approx(math.cos(theta_e), abs=1e-9)
+    assert sin_e == pytest.approx(math.sin(theta_e), abs=1e-9)
+    assert math.hypot(x_e, y_e) == pytest.approx(math.hypot(x, y))
 
 
 def test_kanayama_law_matches_eq_7_by_hand():
-    v_c, omega_c = kanayama(10.0, 2.0, 0.3, 40.0, 0.1, 0.5, 0.01, 0.2)
+    v_c, omega_c = kanayama(10.0, 2.0, math.cos(0.3), math.sin(0.3), 40.0, 0.1, 0.5, 0.01, 0.2)
     assert v_c == pytest.approx(40.0 * math.cos(0.3) + 0.5 * 10.0)
     assert omega_c == pytest.approx(0.1 + 0.01 * 40.0 * 2.0 + 0.2 * 40.0 * math.sin(0.3))
 

@@ -94,8 +94,9 @@ def test_measured_velocity_error_on_a_straight_run_reflects_v_max_minus_v_r():
     f = math.modf(50 * (2 * 41.0 / 40.0) * 0.001 / 0.0065)[0]
     expected = (1 - f) * 1.0 + f * 1.6
     assert result.metrics["avg_linear_velocity_error_mm_s"] == pytest.approx(expected, abs=0.01)
-    wide = simulate([[0, 0], [5000, 0]], start_pose=(0, 0, 0), max_duration_s=10.0,
-                    velocity_window_s=1.0)
+    wide = simulate(
+        [[0, 0], [5000, 0]], start_pose=(0, 0, 0), max_duration_s=10.0, velocity_window_s=1.0
+    )
     assert wide.metrics["avg_linear_velocity_error_mm_s"] == pytest.approx(1.0, abs=0.05)
 
 
@@ -175,7 +176,9 @@ def test_invariants_hold_on_random_runs(path, params, heading):
     robot = result.robot
     v_cmd, omega_cmd = result.column("v_cmd_mm_s"), result.column("omega_cmd_rad_s")
     tol = 1e-9
-    assert np.all(v_cmd + np.abs(robot.track_width_mm * omega_cmd / 2) <= robot.max_linear_mm_s + tol)
+    assert np.all(
+        v_cmd + np.abs(robot.track_width_mm * omega_cmd / 2) <= robot.max_linear_mm_s + tol
+    )
     assert np.all(np.abs(v_cmd) <= params.v_max_mm_s + tol)
     assert np.all(np.abs(omega_cmd) <= params.omega_max_rad_s + tol)
     right, left = wheel_rates(v_cmd, omega_cmd, robot.track_width_mm, robot.wheel_diameter_mm)
