@@ -1,0 +1,149 @@
+"""`hilare simulate` and `hilare presets` as a user runs them."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from hilare_core.cli import run
+from hilare_core.controller import ControllerParams
+from hilare_core.presets import get_preset
+from hilare_core.robot import RobotSpec
+from hilare_core.simulate import simulate
+
+
+def _run(capsys, *argv):
+    code = run(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_simulate_json_prints_exactly_the_metrics(capsys):
+    code, out, err = _run(capsys, "simulate", "--preset", "rectangle", "--json")
+    assert code == 0 and err == ""
+    preset = get_preset("rectangle")
+    assert json.loads(out) == simulate(preset.waypoints, start_pose=preset.start_pose).metrics
+    assert out.count("\n") == 1
+
+
+def test_simulate_summary_is_readable(capsys):
+    code, out, _ = _run(capsys, "simulate", "--preset", "step")
+    assert code == 0 and "reached the goal" in out and "cross-track error" in out
+
+
+def test_set_start_and_window_change_the_run(capsys, tmp_path):
+    waypoints = tmp_path / "w.csv"
+    waypoints.write_text("x_mm,y_mm\n0,0\n400,0\n400,300\n")
+    argv = ["simulate", "--waypoints", str(waypoints), "--json"]
+    _, base, _ = _run(capsys, *argv)
+    _, changed, _ = _run(
+        capsys,
+        *argv,
+        "--set",
+        "v_max_mm_s=60",
+        "--set",
+        "track_width_mm=60",
+        "--start",
+        "0",
+        "10",
+        "0.2",
+        "--velocity-window",
+        "0.2",
+    )
+    expected = simulate(
+        [[0, 0], [400, 0], [400, 300]],
+        start_pose=(0, 10, 0.2),
+        velocity_window_s=0.2,
+        params=ControllerParams(v_max_mm_s=60),
+        robot=RobotSpec(track_width_mm=60),
+    ).metrics
+    assert json.loads(changed) == expected != json.loads(base)
+
+
+def test_params_file_accepts_a_front_point(capsys, tmp_path):
+    params = tmp_path / "p.json"
+    params.write_text(json.dumps({"params": {"k1": 1.5, "omega_max_rad_s": 0.5}}))
+    _, out, _ = _run(capsys, "simulate", "--preset", "step", "--params", str(params), "--json")
+    preset = get_preset("step")
+    expected = simulate(
+        preset.waypoints,
+        start_pose=preset.start_pose,
+        params=ControllerParams(k1=1.5, omega_max_rad_s=0.5),
+    ).metrics
+    assert json.loads(out) == expected
+
+
+def test_logs_are_written(capsys, tmp_path):
+    csv_path, json_path = tmp_path / "run.csv", tmp_path / "run.json"
+    code, _, _ = _run(
+        capsys,
+        "simulate",
+        "--preset",
+        "rectangle",
+        "--log-csv",
+        str(csv_path),
+        "--log-json",
+        str(json_path),
+    )
+    assert code == 0
+    assert csv_path.read_text().startswith("t_s,x_mm,y_mm,theta_rad,")
+    assert json.loads(json_path.read_text())["metrics"]["reached_goal"] is True
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["simulate"], "one of the arguments --preset --waypoints is required"),
+        (["simulate", "--preset", "nope"], "unknown preset 'nope'"),
+        (["simulate", "--preset", "so", "--set", "kk=1"], "valid names: k1, k2, k3"),
+        (["simulate", "--preset", "so", "--set", "k1"], "NAME=VALUE"),
+        (["simulate", "--preset", "so", "--set", "v_max_mm_s=-5"], "v_min_mm_s"),
+        (["simulate", "--preset", "so", "--set", "dt_s=0.1"], "dt_s"),
+        (["simulate", "--preset", "so", "--set", "k1=nan"], "k1: must be finite"),
+        (["simulate", "--preset", "so", "--velocity-window", "0"], "velocity_window_s"),
+        (["simulate", "--waypoints", "/nonexistent.json"], "cannot be read"),
+        (["simulate", "--preset", "so", "--params", "/nonexistent.json"], "--params"),
+        (["simulate", "--preset", "so", "--start", "1", "2"], "--start"),
+        (["presets", "nope"], "unknown preset"),
+        (["bogus"], "invalid choice"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(capsys, argv, words):
+    code, out, err = _run(capsys, *argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and words in err
+
+
+def test_presets_list_and_show_in_the_waypoint_file_format(capsys, tmp_path):
+    code, out, _ = _run(capsys, "presets")
+    assert code == 0 and all(name in out for name in ("step", "rectangle", "so"))
+    code, out, _ = _run(capsys, "presets", "so", "--json")
+    doc = json.loads(out)
+    preset = get_preset("so")
+    assert doc["waypoints"] == preset.waypoints.tolist()
+    assert doc["start_pose"] == list(preset.start_pose)
+    path = tmp_path / "so.json"
+    path.write_text(out)
+    _, via_file, _ = _run(capsys, "simulate", "--waypoints", str(path), "--json")
+    _, via_preset, _ = _run(capsys, "simulate", "--preset", "so", "--json")
+    assert json.loads(via_file) == json.loads(via_preset)
+
+
+def test_the_command_runs_in_a_fresh_process():
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "from hilare_core.cli import main; main()",
+            "simulate",
+            "--preset",
+            "so",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["n_waypoints"] == 43
