@@ -147,3 +147,18 @@ def test_the_command_runs_in_a_fresh_process():
     )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["n_waypoints"] == 43
+
+
+def test_a_later_process_loads_the_kernel_from_the_numba_cache():
+    code = (
+        "from hilare_core.presets import get_preset\n"
+        "from hilare_core.simulate import _kernel, simulate\n"
+        "p = get_preset('step'); simulate(p.waypoints, start_pose=p.start_pose)\n"
+        "print(sum(_kernel.stats.cache_hits.values()), sum(_kernel.stats.cache_misses.values()))"
+    )
+    for _ in range(2):  # the first may compile and write the cache; the second must load it
+        proc = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, check=True
+        )
+    hits, misses = map(int, proc.stdout.split())
+    assert hits >= 1 and misses == 0
