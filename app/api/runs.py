@@ -1,0 +1,219 @@
+"""/api/runs: submit runs, read them and their logs, pause, resume, cancel, delete."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from fastapi import APIRouter, Depends, Query, Response
+from fastapi.responses import FileResponse
+from pydantic import BaseModel, ConfigDict, Field
+
+from app.api import run_manager
+from app.errors import ERROR_RESPONSES
+from app.runs import MAX_SPEED, MIN_SPEED, RunManager
+from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
+
+router = APIRouter(prefix="/api/runs", tags=["runs"])
+
+Status = Literal["queued", "running", "paused", "done", "failed", "cancelled", "interrupted"]
+
+
+class RunRequest(BaseModel):
+    """A run: `waypoints` or a `preset`, optionally a start pose and parameter fields."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {"preset": "so"},
+                {
+                    "waypoints": [[200, 200], [600, 200], [600, 500]],
+                    "start_pose": [200, 200, 0],
+                    "params": {"k2": 3.0, "v_r_mm_s": 40},
+                    "realtime": True,
+                    "speed": 10,
+                },
+            ]
+        },
+    )
+
+    waypoints: list[tuple[float, float]] | None = Field(
+        None, description="[[x_mm, y_mm], ...]; waypoint 0 is the start. Or give `preset`."
+    )
+    preset: str | None = Field(None, description="a preset name (GET /api/presets)")
+    start_pose: tuple[float, float, float] | None = Field(
+        None,
+        description="[x_mm, y_mm, theta_rad]; default the preset's, or waypoint 0 facing 1",
+    )
+    params: dict[str, float] = Field(
+        default_factory=dict,
+        description="controller and robot fields by name, as `hilare simulate --set NAME=VALUE`",
+    )
+    velocity_window_s: float = Field(
+        DEFAULT_VELOCITY_WINDOW_S, description="trailing window of the measured velocity [s]"
+    )
+    realtime: bool = Field(False, description="play back at `speed` × real time")
+    speed: float = Field(
+        1.0,
+        description="× real time for realtime runs",
+        json_schema_extra={"minimum": MIN_SPEED, "maximum": MAX_SPEED},
+    )
+
+
+class RunCreated(BaseModel):
+    id: str
+    status: Status
+    url: str
+
+
+class RunSummary(BaseModel):
+    """A run as GET /api/runs lists it."""
+
+    id: str
+    url: str
+    status: Status
+    source: Literal["api", "gui"]
+    realtime: bool
+    speed: float
+    preset: str | None
+    created_at: str
+    started_at: str | None
+    finished_at: str | None
+    metrics: dict[str, Any] | None = Field(
+        description="same keys and values as `hilare simulate --json`; null until it ends"
+    )
+    error: str | None
+    log_rows: int | None = Field(description="rows (1 ms ticks) of the log; null: no log")
+    logs: dict[str, str] | None = Field(description="URLs of the CSV and JSON logs")
+    progress: float | None = Field(description="0-1 while queued, running, paused, done")
+
+
+class RunRecord(RunSummary):
+    """The whole record: the summary plus the run's inputs as resolved."""
+
+    waypoints: list[tuple[float, float]]
+    start_pose: tuple[float, float, float]
+    params: dict[str, float] = Field(description="every controller and robot field")
+    velocity_window_s: float
+
+
+class RunList(BaseModel):
+    runs: list[RunSummary]
+    total: int
+    limit: int
+    offset: int
+
+
+Manager = Depends(run_manager)
+_ID_RESPONSES = {404: ERROR_RESPONSES[404]}
+_CONTROL_RESPONSES = {404: ERROR_RESPONSES[404], 409: ERROR_RESPONSES[409]}
+
+
+@router.post(
+    "",
+    status_code=201,
+    response_model=RunCreated,
+    responses={422: ERROR_RESPONSES[422], 409: ERROR_RESPONSES[409], 429: ERROR_RESPONSES[429]},
+    summary="Submit a run",
+)
+def submit_run(request: RunRequest, response: Response, runs: RunManager = Manager) -> dict:
+    """Queue a batch or realtime run; poll its `url` until `status` is `done`."""
+    record = runs.submit(
+        request.waypoints,
+        preset=request.preset,
+        start_pose=request.start_pose,
+        params=request.params,
+        velocity_window_s=request.velocity_window_s,
+        realtime=request.realtime,
+        speed=request.speed,
+        source="api",
+    )
+    response.headers["Location"] = record["url"]
+    return record
+
+
+@router.get("", response_model=RunList, summary="List runs, newest first")
+def list_runs(
+    limit: int = Query(50, ge=1, le=500),
+    offset: int = Query(0, ge=0),
+    runs: RunManager = Manager,
+) -> dict:
+    """A page of run summaries (no inputs) and the total number of runs."""
+    records, total = runs.list(limit, offset)
+    return {"runs": records, "total": total, "limit": limit, "offset": offset}
+
+
+@router.get("/{run_id}", response_model=RunRecord, responses=_ID_RESPONSES, summary="One run")
+def get_run(run_id: str, runs: RunManager = Manager) -> dict:
+    """The whole record with `metrics` once the run has ended."""
+    return runs.get(run_id)
+
+
+@router.get(
+    "/{run_id}/log.csv",
+    response_class=FileResponse,
+    responses={**_CONTROL_RESPONSES, 200: {"content": {"text/csv": {}}}},
+    summary="The 1 ms log as CSV",
+)
+def get_log_csv(run_id: str, runs: RunManager = Manager) -> FileResponse:
+    """One row per tick, the columns of `hilare simulate --log-csv`."""
+    return FileResponse(
+        runs.log_path(run_id, "csv"), media_type="text/csv", filename=f"hilare-{run_id}.csv"
+    )
+
+
+@router.get(
+    "/{run_id}/log.json",
+    response_class=FileResponse,
+    responses={**_CONTROL_RESPONSES, 200: {"content": {"application/json": {}}}},
+    summary="The 1 ms log as JSON",
+)
+def get_log_json(run_id: str, runs: RunManager = Manager) -> FileResponse:
+    """The run's metadata plus every column, as `hilare simulate --log-json`."""
+    return FileResponse(
+        runs.log_path(run_id, "json"),
+        media_type="application/json",
+        filename=f"hilare-{run_id}.json",
+    )
+
+
+@router.post(
+    "/{run_id}/pause",
+    response_model=RunRecord,
+    responses=_CONTROL_RESPONSES,
+    summary="Pause a realtime run",
+)
+def pause_run(run_id: str, runs: RunManager = Manager) -> dict:
+    """Hold a running realtime run's playback (409 for other runs)."""
+    return runs.pause(run_id)
+
+
+@router.post(
+    "/{run_id}/resume",
+    response_model=RunRecord,
+    responses=_CONTROL_RESPONSES,
+    summary="Resume a paused run",
+)
+def resume_run(run_id: str, runs: RunManager = Manager) -> dict:
+    """Continue a paused run where it was."""
+    return runs.resume(run_id)
+
+
+@router.post(
+    "/{run_id}/cancel",
+    response_model=RunRecord,
+    responses=_CONTROL_RESPONSES,
+    summary="Cancel a queued or realtime run",
+)
+def cancel_run(run_id: str, runs: RunManager = Manager) -> dict:
+    """Cancel a queued run, or stop a realtime run keeping its log up to there."""
+    return runs.cancel(run_id)
+
+
+@router.delete(
+    "/{run_id}", status_code=204, responses=_CONTROL_RESPONSES, summary="Delete a finished run"
+)
+def delete_run(run_id: str, runs: RunManager = Manager) -> Response:
+    """Remove the record and its log files (409 while the run is active)."""
+    runs.delete(run_id)
+    return Response(status_code=204)

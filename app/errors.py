@@ -1,0 +1,90 @@
+"""The app's error types and their HTTP answers; every answer is JSON ``{"detail": "..."}``.
+
+Bad input is `hilare_core.errors.InputError` (422, detail ``"field: rule"``) wherever it is
+found, in the core or here; request-body validation errors become the same one-line shape.
+"""
+
+from __future__ import annotations
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from pydantic import BaseModel
+
+from hilare_core.errors import InputError
+
+
+class NotFound(LookupError):
+    """No run, tuning job or preset with that id or name (404)."""
+
+
+class Conflict(Exception):
+    """The action does not fit the current status (409)."""
+
+
+class QueueFull(Exception):
+    """The queue holds as many waiting items as it may (429)."""
+
+
+class ErrorDetail(BaseModel):
+    """The body of every error answer."""
+
+    detail: str
+
+
+ERROR_RESPONSES = {
+    code: {"model": ErrorDetail, "description": text}
+    for code, text in (
+        (404, "Unknown id or name"),
+        (409, "The action does not fit the status"),
+        (422, "Bad input; `detail` is `field: rule`"),
+        (429, "The queue is full"),
+    )
+}
+
+
+def _field_name(loc: tuple) -> str:
+    """("body", "waypoints", 3, 1) -> "waypoints[3][1]"; ("query", "limit") -> "limit"."""
+    parts = list(loc[1:]) if len(loc) > 1 and loc[0] in ("body", "query", "path") else list(loc)
+    name = ""
+    for part in parts:
+        name += f"[{part}]" if isinstance(part, int) else (f".{part}" if name else str(part))
+    return name or str(loc[0] if loc else "body")
+
+
+def validation_detail(errors: list[dict]) -> str:
+    """Pydantic errors as one line: ``field: message; field: message``."""
+    return "; ".join(
+        f"body: {e['msg']} ({e['ctx']['error']})"
+        if e["type"] == "json_invalid"
+        else f"{_field_name(tuple(e['loc']))}: {e['msg']}"
+        for e in errors
+    )
+
+
+def _json_error(status: int, detail: str) -> JSONResponse:
+    return JSONResponse({"detail": detail}, status_code=status)
+
+
+def install_error_handlers(app: FastAPI) -> None:
+    """Map the error types above, InputError and request validation errors to JSON answers."""
+
+    @app.exception_handler(RequestValidationError)
+    async def _invalid_request(_: Request, exc: RequestValidationError) -> JSONResponse:
+        return _json_error(422, validation_detail(exc.errors()))
+
+    @app.exception_handler(InputError)
+    async def _bad_input(_: Request, exc: InputError) -> JSONResponse:
+        return _json_error(422, str(exc))
+
+    @app.exception_handler(NotFound)
+    async def _not_found(_: Request, exc: NotFound) -> JSONResponse:
+        return _json_error(404, str(exc))
+
+    @app.exception_handler(Conflict)
+    async def _conflict(_: Request, exc: Conflict) -> JSONResponse:
+        return _json_error(409, str(exc))
+
+    @app.exception_handler(QueueFull)
+    async def _queue_full(_: Request, exc: QueueFull) -> JSONResponse:
+        return _json_error(429, str(exc))

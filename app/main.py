@@ -1,0 +1,69 @@
+"""The FastAPI app: `create_app(settings)`; its lifespan opens storage and runs the managers."""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI
+from fastapi.responses import FileResponse
+from fastapi.staticfiles import StaticFiles
+
+from app.api import health, plan, presets, runs, tune
+from app.errors import install_error_handlers
+from app.runs import RunManager
+from app.settings import Settings
+from app.storage import Storage
+from app.tuning_jobs import TuneManager
+from hilare_core import __version__
+
+DESCRIPTION = """Simulate the Kanayama waypoint controller on a stepper-driven e-puck
+(Mathew & Hiremath 2018). Units are mm, s, rad. Errors are JSON `{"detail": "..."}`:
+422 bad input (`field: rule`), 404 unknown id, 409 wrong status, 429 queue full."""
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """The app for these settings (default: from the environment); nothing starts until its
+    lifespan does, which opens the data dir and starts, then stops and joins, the workers."""
+    settings = settings or Settings()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        storage = Storage(settings.data_dir)
+        manager = RunManager(
+            storage,
+            workers=settings.workers,
+            queue_size=settings.queue_size,
+            publish_hz=settings.publish_hz,
+            max_run_duration_s=settings.max_run_duration_s,
+        )
+        tuner = TuneManager(
+            storage,
+            queue_size=settings.tune_queue_size,
+            max_evaluations=settings.max_tune_evaluations,
+            max_run_duration_s=settings.max_run_duration_s,
+        )
+        manager.start()
+        tuner.start()
+        app.state.runs, app.state.tuner = manager, tuner
+        try:
+            yield
+        finally:
+            await asyncio.to_thread(tuner.stop)
+            await asyncio.to_thread(manager.stop)
+            storage.close()
+
+    app = FastAPI(title="Hilare", version=__version__, description=DESCRIPTION, lifespan=lifespan)
+    app.state.settings = settings
+    install_error_handlers(app)
+    for module in (health, presets, runs, plan, tune):
+        app.include_router(module.router)
+    index = settings.static_dir / "index.html"
+
+    @app.get("/", include_in_schema=False)
+    def landing_page() -> FileResponse:
+        return FileResponse(index)
+
+    app.mount("/static", StaticFiles(directory=settings.static_dir), name="static")
+    return app

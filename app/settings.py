@@ -1,0 +1,40 @@
+"""Server settings, from the environment (prefix ``HILARE_``) or from `hilare serve` options."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
+
+
+class Settings(BaseSettings):
+    """Everything `create_app` needs; e.g. ``HILARE_PORT=9000`` sets `port`.
+
+    Attributes:
+        host, port: where `hilare serve` listens (loopback by default).
+        data_dir: holds the SQLite database and the run logs.
+        queue_size: runs that may wait to start (batch and realtime together); more get 429.
+        workers: threads simulating batch runs (realtime runs play one at a time on their own).
+        publish_hz: pose events per second during realtime playback (at most 60).
+        max_run_duration_s: longest simulated run accepted [s]; a run's duration is bounded by
+            its timeout, 2 × path length / v_r + 20 s.
+        tune_queue_size: tuning jobs that may wait while one runs; more get 429.
+        max_tune_evaluations: largest evaluation budget of a tuning job.
+        static_dir: the landing page and its assets.
+    """
+
+    model_config = SettingsConfigDict(env_prefix="HILARE_")
+
+    host: str = "127.0.0.1"
+    port: int = Field(8000, ge=1, le=65535)
+    data_dir: Path = Path("./hilare-data")
+    queue_size: int = Field(64, ge=1, le=10_000)
+    workers: int = Field(2, ge=1, le=64)
+    publish_hz: float = Field(60.0, gt=0, le=60)
+    max_run_duration_s: float = Field(900.0, gt=0, le=86_400)
+    tune_queue_size: int = Field(4, ge=1, le=100)
+    max_tune_evaluations: int = Field(100_000, ge=1)
+    static_dir: Path = STATIC_DIR

@@ -1,0 +1,69 @@
+"""Fixtures for the app tests: settings on a temporary data dir, a TestClient with the app's
+lifespan running (real SQLite file, real worker threads) and polling helpers."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.main import create_app
+from app.settings import Settings
+
+DEADLINE_S = 60.0
+
+
+def _wait_until(condition: Callable[[], object], what: str, deadline_s: float = DEADLINE_S):
+    end = time.monotonic() + deadline_s
+    while time.monotonic() < end:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.01)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def _wait_for_status(client: TestClient, url: str, *statuses: str) -> dict:
+    def reached():
+        record = client.get(url).json()
+        return record if record["status"] in statuses else None
+
+    return _wait_until(reached, f"{url} to become {' or '.join(statuses)}")
+
+
+def _submit(client: TestClient, path: str = "/api/runs", **body) -> dict:
+    response = client.post(path, json=body)
+    assert response.status_code == 201, response.text
+    return response.json()
+
+
+@pytest.fixture
+def settings(tmp_path: Path) -> Settings:
+    return Settings(data_dir=tmp_path / "data")
+
+
+@pytest.fixture
+def client(settings: Settings) -> Iterator[TestClient]:
+    with TestClient(create_app(settings)) as test_client:
+        yield test_client
+
+
+@pytest.fixture
+def wait_until():
+    """wait_until(condition, what): poll until condition() is truthy (returned), or fail."""
+    return _wait_until
+
+
+@pytest.fixture
+def wait_for_status():
+    """wait_for_status(client, url, *statuses): poll GET url until its status is one of them."""
+    return _wait_for_status
+
+
+@pytest.fixture
+def submit():
+    """submit(client, path="/api/runs", **body): POST, assert 201, return the answer."""
+    return _submit
