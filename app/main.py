@@ -10,9 +10,12 @@ from fastapi import FastAPI
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
-from app.api import health, plan, presets, runs, tune
+from app.api import health, plan, presets, runs, scene, tune
 from app.errors import install_error_handlers
 from app.runs import RunManager
+from app.scene import relay
+from app.scene.model import SceneModel
+from app.scene.viser_scene import ViserScene
 from app.settings import Settings
 from app.storage import Storage
 from app.tuning_jobs import TuneManager
@@ -47,21 +50,30 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         manager.start()
         tuner.start()
         app.state.runs, app.state.tuner = manager, tuner
+        app.state.scene = ViserScene(
+            SceneModel(),
+            manager,
+            tuner,
+            port=settings.viser_port,
+            publish_hz=settings.publish_hz,
+        )
         try:
+            app.state.scene.start()
             yield
         finally:
             await asyncio.to_thread(tuner.stop)
             await asyncio.to_thread(manager.stop)
+            app.state.scene.stop()
             storage.close()
 
     app = FastAPI(title="Hilare", version=__version__, description=DESCRIPTION, lifespan=lifespan)
     app.state.settings = settings
     install_error_handlers(app)
-    for module in (health, presets, runs, plan, tune):
+    for module in (health, presets, runs, plan, tune, scene, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"
 
-    @app.get("/", include_in_schema=False)
+    @app.get("/runs", include_in_schema=False)
     def landing_page() -> FileResponse:
         return FileResponse(index)
 

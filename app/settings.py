@@ -24,6 +24,8 @@ class Settings(BaseSettings):
         tune_queue_size: tuning jobs that may wait while one runs; more get 429.
         max_tune_evaluations: largest evaluation budget of a tuning job.
         static_dir: the landing page and its assets.
+        viser_port: the browser scene's viser server, on 127.0.0.1 only (0: any free port);
+            browsers reach it through the app's own port.
     """
 
     model_config = SettingsConfigDict(env_prefix="HILARE_")
@@ -38,3 +40,4 @@ class Settings(BaseSettings):
     tune_queue_size: int = Field(4, ge=1, le=100)
     max_tune_evaluations: int = Field(100_000, ge=1)
     static_dir: Path = STATIC_DIR
+    viser_port: int = Field(0, ge=0, le=65535)

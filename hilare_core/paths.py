@@ -16,16 +16,23 @@ MAX_WAYPOINTS = 10_000
 MAX_COORDINATE_MM = 100_000.0
 
 
-def validate_waypoints(waypoints, field: str = "waypoints") -> np.ndarray:
-    """The waypoints as a C-contiguous (n, 2) float array [mm], or InputError naming the rule."""
+def validate_waypoints(waypoints, field: str = "waypoints", min_points: int = 2) -> np.ndarray:
+    """The waypoints as a C-contiguous (n, 2) float array [mm], or InputError naming the rule.
+
+    `min_points` is 2 for a path to run; an editor's unfinished path may have fewer.
+    """
     try:
         points = np.array(waypoints, dtype=np.float64)
     except (TypeError, ValueError):
         raise InputError(field, "must be a list of [x_mm, y_mm] pairs of numbers") from None
+    if points.shape == (0,):
+        points = points.reshape(0, 2)
     require(
         points.ndim == 2 and points.shape[1] == 2, field, "must be a list of [x_mm, y_mm] pairs"
     )
-    require(len(points) >= 2, field, f"needs at least 2 points, got {len(points)}")
+    require(
+        len(points) >= min_points, field, f"needs at least {min_points} points, got {len(points)}"
+    )
     require(
         len(points) <= MAX_WAYPOINTS,
         field,

@@ -128,7 +128,7 @@ def test_health_presets_page_and_docs(client):
         assert detail["waypoints"] == preset.waypoints.tolist()
         assert detail["start_pose"] == list(preset.start_pose)
         assert detail.get("map") == preset.map
-    page = client.get("/")
+    page = client.get("/runs")
     assert page.status_code == 200 and "<title>Hilare</title>" in page.text
     assert client.get("/static/app.js").status_code == 200
     assert client.get("/docs").status_code == 200

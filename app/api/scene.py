@@ -1,0 +1,66 @@
+"""GET and PUT /api/scene: the path and obstacles every open browser shows and edits."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Request
+from pydantic import BaseModel, ConfigDict, Field
+
+from app.errors import ERROR_RESPONSES
+from app.scene.model import DEFAULT_BOUNDS, SceneModel
+
+router = APIRouter(prefix="/api/scene", tags=["scene"])
+
+
+class Scene(BaseModel):
+    """The editing state, in the shapes of the run request (`waypoints`, `start_pose`) and of
+    the plan request's map (`obstacles`, `bounds`)."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "waypoints": [[200, 200], [600, 200], [600, 500]],
+                    "start_pose": [200, 200, 0],
+                    "obstacles": [{"polygon": [[300, 300], [400, 300], [400, 400]]}],
+                    "bounds": [0, 0, 1000, 1500],
+                }
+            ]
+        },
+    )
+
+    waypoints: list[tuple[float, float]] = Field(
+        description="[[x_mm, y_mm], ...]; waypoint 0 is the start (any number while editing)"
+    )
+    start_pose: tuple[float, float, float] | None = Field(
+        None, description="[x_mm, y_mm, theta_rad]; null: waypoint 0 facing waypoint 1"
+    )
+    obstacles: list[dict] = Field(
+        default_factory=list,
+        description='[{"polygon": [[x, y], ...]} | {"circle": [x, y, r]}] [mm], within bounds',
+    )
+    bounds: tuple[float, float, float, float] = Field(
+        DEFAULT_BOUNDS, description="the platform [xmin, ymin, xmax, ymax] [mm]"
+    )
+
+
+def _model(request: Request) -> SceneModel:
+    return request.app.state.scene.model
+
+
+@router.get("", response_model=Scene, summary="The scene the browsers show")
+def get_scene(request: Request) -> dict:
+    """Waypoints, start pose, obstacles and platform bounds as drawn in the browser."""
+    return _model(request).document()
+
+
+@router.put(
+    "",
+    response_model=Scene,
+    responses={422: ERROR_RESPONSES[422]},
+    summary="Replace the scene; every open browser redraws",
+)
+def put_scene(scene: Scene, request: Request) -> dict:
+    """Replace path and obstacles (validated like run and plan requests; Undo restores the
+    previous scene in the browser)."""
+    return _model(request).replace(scene.model_dump())

@@ -1,0 +1,95 @@
+"""The one URL: FastAPI serves viser's client page at `/` and relays its websocket to viser.
+
+viser listens on 127.0.0.1 only, on a port of its own; browsers never reach it directly. The
+client page (viser's single-file build) opens its websocket at the page's own URL, so the relay
+is the websocket route `/`: it opens a connection to viser with the client's `viser-v<version>`
+subprotocol, accepts the browser with the subprotocol viser chose, and copies messages both
+ways until either side closes. Access checks (a token, the Origin header) belong here, in
+`relay_websocket`, before the browser is accepted.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import functools
+import gzip
+from pathlib import Path
+
+import viser
+import websockets
+from fastapi import APIRouter, Request, Response, WebSocket
+from starlette.websockets import WebSocketDisconnect
+from websockets.asyncio.client import connect
+
+CLIENT_PAGE = Path(viser.__file__).resolve().parent / "client" / "build" / "index.html"
+SUBPROTOCOL_PREFIX = "viser-v"
+MAX_MESSAGE_BYTES = 50 * 1024 * 1024  # viser's own limit
+
+router = APIRouter(include_in_schema=False)
+
+
+@functools.cache
+def _client_page() -> tuple[bytes, bytes]:
+    """viser's client page titled Hilare, plain and gzipped (read once)."""
+    page = CLIENT_PAGE.read_bytes().replace(b"<title>Viser</title>", b"<title>Hilare</title>", 1)
+    return page, gzip.compress(page, compresslevel=6)
+
+
+@router.get("/")
+def client_page(request: Request) -> Response:
+    """The 3D scene and its control panel, full-window."""
+    plain, zipped = _client_page()
+    headers = {"Cache-Control": "no-cache", "Vary": "Accept-Encoding"}
+    if "gzip" in request.headers.get("accept-encoding", ""):
+        headers["Content-Encoding"] = "gzip"
+        return Response(zipped, media_type="text/html", headers=headers)
+    return Response(plain, media_type="text/html", headers=headers)
+
+
+@router.websocket("/")
+async def relay_websocket(websocket: WebSocket) -> None:
+    """Relay a browser's viser websocket to the viser server of this app."""
+    requested = websocket.scope.get("subprotocols", [])
+    offered = [p for p in requested if p.startswith(SUBPROTOCOL_PREFIX)]
+    port = websocket.app.state.scene.port
+    try:
+        upstream = await connect(
+            f"ws://127.0.0.1:{port}/",
+            subprotocols=offered or None,
+            max_size=MAX_MESSAGE_BYTES,
+            compression=None,
+            open_timeout=10,
+        )
+    except (OSError, websockets.InvalidHandshake, TimeoutError):
+        await websocket.close(code=1011, reason="the scene server is not available")
+        return
+    async with upstream:
+        await websocket.accept(subprotocol=upstream.subprotocol)
+        to_viser = asyncio.create_task(_browser_to_viser(websocket, upstream))
+        to_browser = asyncio.create_task(_viser_to_browser(upstream, websocket))
+        await asyncio.wait({to_viser, to_browser}, return_when=asyncio.FIRST_COMPLETED)
+        for task in (to_viser, to_browser):
+            task.cancel()
+        await asyncio.gather(to_viser, to_browser, return_exceptions=True)
+    with contextlib.suppress(RuntimeError, WebSocketDisconnect):
+        await websocket.close(code=upstream.close_code or 1000)
+
+
+async def _browser_to_viser(websocket: WebSocket, upstream) -> None:
+    with contextlib.suppress(WebSocketDisconnect, websockets.ConnectionClosed):
+        while True:
+            message = await websocket.receive()
+            if message["type"] == "websocket.disconnect":
+                return
+            data = message.get("bytes")
+            await upstream.send(data if data is not None else message.get("text", ""))
+
+
+async def _viser_to_browser(upstream, websocket: WebSocket) -> None:
+    with contextlib.suppress(WebSocketDisconnect, websockets.ConnectionClosed, RuntimeError):
+        async for data in upstream:
+            if isinstance(data, bytes):
+                await websocket.send_bytes(data)
+            else:
+                await websocket.send_text(data)
