@@ -1,0 +1,255 @@
+"""`hilare tune`: find the Pareto front of (k1, k2, k3, v_max, ω_max) on a path (paper §3).
+
+The front goes to --out (front.json) and optionally --plot (a PNG like Fig. 6, with the paper's
+parameter set marked); --pick-out writes one front point as a `hilare simulate --params` file.
+Ctrl-C stops after the current iteration and still writes what was found.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import sys
+import threading
+from pathlib import Path
+
+from hilare_core.cli.common import print_json
+from hilare_core.controller import ControllerParams
+from hilare_core.errors import require, require_finite
+from hilare_core.paths import load_waypoints
+from hilare_core.presets import get_preset
+from hilare_core.tuning import (
+    ALGORITHMS,
+    TUNED_FIELDS,
+    VELOCITY_METRICS,
+    TuningProgress,
+    TuningResult,
+    compare_to_front,
+    evaluate_params,
+    pick_point,
+    preference,
+    run_tuning,
+)
+from hilare_core.tuning.problem import CROSS_TRACK_METRIC
+
+_BAR_WIDTH = 30
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("tune", help="tune the controller gains and limits with MOPSO")
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument("--preset", metavar="NAME", help="a preset path (default: step)")
+    source.add_argument(
+        "--waypoints", nargs="+", metavar="FILE", help="waypoint file(s); objectives are means"
+    )
+    parser.add_argument("--algorithm", choices=tuple(ALGORITHMS), default="mopso")
+    parser.add_argument("--evaluations", type=int, default=20000, help="simulation budget")
+    parser.add_argument("--particles", type=int, default=50, help="population and front size")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--velocity-metric",
+        choices=VELOCITY_METRICS,
+        default=VELOCITY_METRICS[0],
+        help="second objective (default: the measured linear velocity error)",
+    )
+    parser.add_argument(
+        "--bound",
+        nargs=3,
+        action="append",
+        default=[],
+        metavar=("FIELD", "LOW", "HIGH"),
+        help=f"replace Table 2's range of one of {', '.join(TUNED_FIELDS)}",
+    )
+    parser.add_argument("--out", metavar="FILE", help="write the front as JSON (front.json)")
+    parser.add_argument(
+        "--plot", metavar="FILE", help="write a PNG of the front (needs matplotlib)"
+    )
+    parser.add_argument(
+        "--pick-out", metavar="FILE", help="write the picked point as a `simulate --params` file"
+    )
+    pick = parser.add_mutually_exclusive_group()
+    pick.add_argument(
+        "--weights",
+        nargs=2,
+        type=float,
+        metavar=("W_CTE", "W_VEL"),
+        help="pick by weighted sum of the objectives scaled to [0, 1] (default 1 1)",
+    )
+    pick.add_argument(
+        "--target",
+        nargs=2,
+        type=float,
+        metavar=("CTE_MM", "VEL_MM_S"),
+        help="pick the front point nearest this objective point",
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    parser.set_defaults(handler=run)
+
+
+def _check_output(option: str, path: str | None) -> None:
+    if path is not None:
+        parent = Path(path).resolve().parent
+        require(parent.is_dir(), option, f"directory {parent} does not exist")
+
+
+def _bounds(options: list[list[str]]) -> dict | None:
+    bounds = {}
+    for name, low, high in options:
+        field = f"--bound {name}"
+        bounds[name] = (require_finite(field, low), require_finite(field, high))
+    return bounds or None
+
+
+def _progress_bar(stream):
+    """A TuningProgress callback drawing a bar on stream (a line per 10 % when not a tty)."""
+    tty = stream.isatty()
+    shown = {"decile": -1}
+
+    def show(p: TuningProgress) -> None:
+        decile = int(p.progress * 10)
+        if not tty and decile == shown["decile"]:
+            return
+        shown["decile"] = decile
+        filled = int(p.progress * _BAR_WIDTH)
+        text = (
+            f"[{'#' * filled}{'.' * (_BAR_WIDTH - filled)}] {p.progress:4.0%} "
+            f"{p.evaluations_done}/{p.evaluations_total} evaluations, front {len(p.front)}, "
+            f"hypervolume {p.hypervolume:.1f}"
+        )
+        stream.write(f"\r{text}" if tty else f"{text}\n")
+        stream.flush()
+
+    return show
+
+
+def _run_interruptibly(**kwargs) -> TuningResult:
+    """run_tuning in a worker thread; Ctrl-C sets its cancel flag and waits for the iteration."""
+    cancel = threading.Event()
+    outcome: dict = {}
+
+    def work() -> None:
+        try:
+            outcome["result"] = run_tuning(cancel=cancel, **kwargs)
+        except BaseException as exc:  # handed to the main thread
+            outcome["error"] = exc
+
+    worker = threading.Thread(target=work, name="hilare-tune", daemon=True)
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(0.2)
+    except KeyboardInterrupt:
+        cancel.set()
+        sys.stderr.write("\ninterrupted: stopping after this iteration\n")
+        worker.join()
+    if "error" in outcome:
+        raise outcome["error"]
+    return outcome["result"]
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.waypoints:
+        loaded = [load_waypoints(path) for path in args.waypoints]
+        paths = [w for w, _ in loaded]
+        start_poses = [pose for _, pose in loaded]
+    else:
+        preset = get_preset(args.preset or "step")
+        paths, start_poses = [preset.waypoints], [preset.start_pose]
+    for option in ("out", "plot", "pick_out"):
+        _check_output(f"--{option.replace('_', '-')}", getattr(args, option))
+    require(
+        args.plot is None or importlib.util.find_spec("matplotlib") is not None,
+        "--plot",
+        "needs matplotlib: pip install 'hilare[plot]'",
+    )
+    objective_names = (CROSS_TRACK_METRIC, args.velocity_metric)
+    weights, target = preference(objective_names, args.weights, args.target)
+
+    result = _run_interruptibly(
+        paths=paths,
+        start_poses=start_poses,
+        algorithm=args.algorithm,
+        evaluations=args.evaluations,
+        particles=args.particles,
+        seed=args.seed,
+        bounds=_bounds(args.bound),
+        velocity_metric=args.velocity_metric,
+        on_progress=_progress_bar(sys.stderr),
+    )
+    if sys.stderr.isatty():
+        sys.stderr.write("\n")
+
+    paper = evaluate_params(
+        paths, ControllerParams(), start_poses=start_poses, velocity_metric=args.velocity_metric
+    )
+    if paper is not None and result.front:
+        paper.update(compare_to_front(result.front, paper["objectives"]))
+    picked = pick_point(result.front, weights, target) if result.front else None
+
+    if args.out:
+        Path(args.out).write_text(json.dumps(result.as_dict(), indent=1) + "\n", encoding="utf-8")
+    if args.pick_out and picked is not None:
+        Path(args.pick_out).write_text(json.dumps(picked, indent=1) + "\n", encoding="utf-8")
+    if args.plot:
+        from hilare_core.tuning.plot import plot_front
+
+        plot_front(
+            args.plot,
+            result.front,
+            reference=paper,
+            picked=picked,
+            title=f"{args.algorithm}, seed {args.seed}, {result.evaluations} evaluations",
+        )
+
+    if args.json:
+        print_json(
+            {
+                **result.as_dict(),
+                "cancelled": result.cancelled,
+                "paper_point": paper,
+                "picked": picked,
+            }
+        )
+    else:
+        print(summary_text(result, paper, picked))
+    if not result.front:
+        sys.stderr.write("error: no parameter set reached the goal; nothing to pick\n")
+        return 1
+    return 130 if result.cancelled else 0
+
+
+def summary_text(result: TuningResult, paper: dict | None, picked: dict | None) -> str:
+    """The front as a table, the paper's set placed against it, and the picked point."""
+    names = list(result.reference_point)
+    state = "cancelled after" if result.cancelled else "finished,"
+    lines = [
+        f"{result.algorithm}, seed {result.seed}: {state} {result.evaluations} evaluations; "
+        f"{len(result.front)} front points, hypervolume {result.hypervolume:.2f} "
+        f"(reference {result.reference_point[names[0]]:g} mm, "
+        f"{result.reference_point[names[1]]:g} mm/s)",
+        f"{'#':>3} {'k1':>8} {'k2':>8} {'k3':>8} {'v_max':>7} {'ω_max':>7} "
+        f"{'CTE mm':>8} {'vel mm/s':>8}",
+    ]
+    for i, point in enumerate(result.front):
+        lines.append(f"{i:>3} {_row(point)}")
+    if paper is None:
+        lines.append("paper's set: does not reach the goal on this path")
+    else:
+        lines.append(f"paper's set {_row(paper)}")
+        if "dominated_by" in paper:
+            lines.append(
+                f"    dominated by {paper['dominated_by']} of {len(result.front)} front points, "
+                f"dominates {paper['dominates']}"
+            )
+    if picked is not None:
+        lines.append(f"picked #{result.front.index(picked)}: {_row(picked)}")
+    return "\n".join(lines)
+
+
+def _row(point: dict) -> str:
+    p, f = point["params"], list(point["objectives"].values())
+    return (
+        f"{p['k1']:8.4f} {p['k2']:8.4f} {p['k3']:8.4f} {p['v_max_mm_s']:7.2f} "
+        f"{p['omega_max_rad_s']:7.4f} {f[0]:8.3f} {f[1]:8.3f}"
+    )

@@ -1,0 +1,199 @@
+"""The tuning problem of the paper's §3 on pymoo's `Problem` interface, vectorised over
+`simulate_batch`.
+
+Decision variables are (k1, k2, k3, v_max [mm/s], ω_max [rad/s]) within Table 2's ranges; every
+other controller field keeps its value in `base` (the paper's Table 1 values by default). The two
+objectives, both minimised, are the average cross-track error [mm] and an average velocity
+error [mm/s], each the mean over the tuning paths.
+
+A run that does not reach the goal on every path gets both objectives set to
+`UNREACHED_PENALTY` + the path length it left unreached [mm] (summed over paths). The penalty
+exceeds any objective of a run that arrives, so such a run is dominated by every run that
+arrives, and among runs that fail the one that got further dominates.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+
+import numpy as np
+from pymoo.core.problem import Problem
+
+from hilare_core.controller import CONTROLLER_FIELDS, ControllerParams
+from hilare_core.errors import InputError, require, require_finite
+from hilare_core.paths import default_start_pose, validate_start_pose, validate_waypoints
+from hilare_core.robot import RobotSpec
+from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, simulate_batch
+
+TUNED_FIELDS = ("k1", "k2", "k3", "v_max_mm_s", "omega_max_rad_s")
+# Table 2 of the paper: the ranges the parameters were optimised within.
+DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
+    "k1": (0.0, 5.0),
+    "k2": (0.0, 5.0),
+    "k3": (0.0, 5.0),
+    "v_max_mm_s": (40.0, 100.0),
+    "omega_max_rad_s": (0.0, 0.75),
+}
+CROSS_TRACK_METRIC = "avg_cross_track_error_mm"
+VELOCITY_METRICS = ("avg_linear_velocity_error_mm_s", "avg_command_velocity_error_mm_s")
+# Larger than any average error of a run that arrives: the robot's travel is bounded by the
+# coordinate limit (1e5 mm) and its speed by the motors, so both objectives stay far below this.
+UNREACHED_PENALTY = 1e9
+
+_TUNED_COLUMNS = [CONTROLLER_FIELDS.index(name) for name in TUNED_FIELDS]
+
+
+def validate_bounds(
+    bounds: Mapping[str, Sequence[float]] | None, base: ControllerParams | None = None
+) -> dict[str, tuple[float, float]]:
+    """Table 2's bounds with the given entries replaced, as {field: (low, high)}.
+
+    Each entry must be a tuned field with low < high, and both ends must be valid values of
+    ControllerParams (e.g. gains >= 0); errors name the field as `bounds.<field>`.
+    """
+    base = base or ControllerParams()
+    if bounds is None:
+        return dict(DEFAULT_BOUNDS)
+    require(isinstance(bounds, Mapping), "bounds", "must be an object {field: [low, high]}")
+    merged = dict(DEFAULT_BOUNDS)
+    for name, pair in bounds.items():
+        field = f"bounds.{name}"
+        require(
+            name in TUNED_FIELDS, field, f"is not tuned; tuned fields: {', '.join(TUNED_FIELDS)}"
+        )
+        try:
+            low, high = pair
+        except (TypeError, ValueError):
+            raise InputError(field, "must be [low, high]") from None
+        low, high = require_finite(field, low), require_finite(field, high)
+        require(low < high, field, f"needs low < high, got [{low:g}, {high:g}]")
+        for value in (low, high):
+            try:
+                replace(base, **{name: value})
+            except InputError as exc:
+                raise InputError(field, f"{value:g} is not a valid value ({exc})") from None
+        merged[name] = (low, high)
+    return merged
+
+
+def _unreached_mm(waypoints: np.ndarray) -> np.ndarray:
+    """u[r]: path length [mm] not covered once waypoints 0..r-1 are reached, shape (n + 1,)."""
+    segments = np.hypot(*np.diff(waypoints, axis=0).T)
+    to_goal = np.concatenate((np.cumsum(segments[::-1])[::-1], [0.0]))  # from waypoint i
+    return np.concatenate(([to_goal[0]], to_goal))
+
+
+class TuningProblem(Problem):
+    """Minimise (average cross-track error [mm], average velocity error [mm/s]) over the tuned
+    controller fields; paper §3, Table 2.
+
+    Args:
+        paths: one or more (n, 2) waypoint arrays [mm].
+        start_poses: one (x [mm], y [mm], θ [rad]) or None per path; None starts at waypoint 0
+            facing waypoint 1.
+        bounds: {field: (low, high)} overriding Table 2 for some of TUNED_FIELDS.
+        velocity_metric: the second objective, one of VELOCITY_METRICS.
+        base: the controller whose untuned fields (v_r, d_T, ...) every run uses.
+        robot: the robot; default the e-puck of Table 1.
+        velocity_window_s: trailing window of the measured linear velocity [s].
+    """
+
+    def __init__(
+        self,
+        paths: Sequence[np.ndarray],
+        start_poses: Sequence | None = None,
+        *,
+        bounds: Mapping[str, Sequence[float]] | None = None,
+        velocity_metric: str = VELOCITY_METRICS[0],
+        base: ControllerParams | None = None,
+        robot: RobotSpec | None = None,
+        velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S,
+    ) -> None:
+        require(
+            isinstance(paths, Sequence) and len(paths) > 0,
+            "paths",
+            "must be a non-empty list of waypoint arrays",
+        )
+        poses = [None] * len(paths) if start_poses is None else list(start_poses)
+        require(
+            len(poses) == len(paths),
+            "start_poses",
+            f"must have one entry per path ({len(paths)}), got {len(poses)}",
+        )
+        require(
+            velocity_metric in VELOCITY_METRICS,
+            "velocity_metric",
+            f"must be one of {', '.join(VELOCITY_METRICS)}, got {velocity_metric!r}",
+        )
+        self.waypoints = [validate_waypoints(p, f"paths[{i}]") for i, p in enumerate(paths)]
+        self.start_poses = [
+            default_start_pose(w)
+            if pose is None
+            else validate_start_pose(pose, f"start_poses[{i}]")
+            for i, (w, pose) in enumerate(zip(self.waypoints, poses, strict=True))
+        ]
+        self.parameter_bounds = validate_bounds(bounds, base)
+        self.base = base or ControllerParams()
+        self.robot = robot or RobotSpec()
+        self.velocity_window_s = velocity_window_s
+        self.objective_names = (CROSS_TRACK_METRIC, velocity_metric)
+        self._unreached = [_unreached_mm(w) for w in self.waypoints]
+        low, high = np.array([self.parameter_bounds[name] for name in TUNED_FIELDS]).T
+        super().__init__(n_var=len(TUNED_FIELDS), n_obj=2, xl=low, xu=high)
+
+    def controller_matrix(self, X: np.ndarray) -> np.ndarray:
+        """(N, 10) controller rows in CONTROLLER_FIELDS order: `base` with the tuned columns
+        taken from the (N, 5) decision vectors X."""
+        X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+        rows = np.tile(self.base.as_array(), (len(X), 1))
+        rows[:, _TUNED_COLUMNS] = X
+        return rows
+
+    def decision_vector(self, params: ControllerParams) -> np.ndarray:
+        """The tuned fields of params, in TUNED_FIELDS order."""
+        return np.array([getattr(params, name) for name in TUNED_FIELDS])
+
+    def params(self, x: Sequence[float]) -> ControllerParams:
+        """The ControllerParams of one decision vector."""
+        return ControllerParams(*self.controller_matrix(x)[0])
+
+    def objectives(self, param_sets) -> np.ndarray:
+        """(N, 2) objectives of N controllers (ControllerParams or (N, 10) rows), penalised for
+        runs that do not arrive (see the module docstring)."""
+        per_path = []
+        failed = False
+        unreached_mm = 0.0
+        for waypoints, pose, unreached in zip(
+            self.waypoints, self.start_poses, self._unreached, strict=True
+        ):
+            batch = simulate_batch(
+                waypoints,
+                param_sets,
+                start_pose=pose,
+                robot=self.robot,
+                velocity_window_s=self.velocity_window_s,
+            )
+            per_path.append(np.column_stack([batch.metric(m) for m in self.objective_names]))
+            failed = failed | (batch.metric("reached_goal") == 0.0)
+            unreached_mm = unreached_mm + unreached[np.sum(~np.isnan(batch.arrivals_s), axis=1)]
+        F = np.mean(per_path, axis=0)
+        F[failed] = UNREACHED_PENALTY + unreached_mm[failed, None]
+        return F
+
+    def _evaluate(self, X, out, *args, **kwargs) -> None:
+        out["F"] = self.objectives(self.controller_matrix(X))
+
+    def point(self, x: Sequence[float], f: Sequence[float]) -> dict:
+        """A front point: {"params": {tuned field: value}, "objectives": {metric: value}}."""
+        return {
+            "params": {name: float(v) for name, v in zip(TUNED_FIELDS, x, strict=True)},
+            "objectives": {name: float(v) for name, v in zip(self.objective_names, f, strict=True)},
+        }
+
+    def path_documents(self) -> list[dict]:
+        """The tuning paths as waypoint-file objects {"waypoints", "start_pose"}."""
+        return [
+            {"waypoints": w.tolist(), "start_pose": list(pose)}
+            for w, pose in zip(self.waypoints, self.start_poses, strict=True)
+        ]
