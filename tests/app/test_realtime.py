@@ -34,6 +34,9 @@ def poses(events, run_id):
 def test_pause_resume_cancel_keeps_the_log_up_to_the_cancel(
     client, events, submit, wait_for_status, wait_until
 ):
+    preset = get_preset("rectangle")
+    full = simulate(preset.waypoints, start_pose=preset.start_pose)
+    duration_s = full.metrics["duration_s"]
     created = submit(client, preset="rectangle", realtime=True, speed=1)
     url = created["url"]
     wait_until(lambda: poses(events, created["id"]), "the first pose")
@@ -41,15 +44,17 @@ def test_pause_resume_cancel_keeps_the_log_up_to_the_cancel(
     paused = client.post(f"{url}/pause")
     assert paused.status_code == 200 and paused.json()["status"] == "paused"
     assert client.get(url).json()["status"] == "paused"
-    held = client.get(url).json()["progress"]
-    n_poses = len(poses(events, created["id"]))
+    held_s = paused.json()["progress"] * duration_s
     time.sleep(0.3)
-    assert client.get(url).json()["progress"] == held
-    assert len(poses(events, created["id"])) == n_poses
+    assert client.get(url).json()["progress"] == paused.json()["progress"]
+    assert all(pose.t_s <= held_s + 1e-9 for _, pose in poses(events, created["id"]))
 
     resumed = client.post(f"{url}/resume")
     assert resumed.status_code == 200 and resumed.json()["status"] == "running"
-    wait_until(lambda: len(poses(events, created["id"])) > n_poses, "poses after resuming")
+    wait_until(
+        lambda: any(pose.t_s > held_s for _, pose in poses(events, created["id"])),
+        "poses after resuming",
+    )
 
     cancelled = client.post(f"{url}/cancel")
     assert cancelled.status_code == 200
@@ -58,8 +63,6 @@ def test_pause_resume_cancel_keeps_the_log_up_to_the_cancel(
     assert record["error"] is None
     assert client.get(url).json()["status"] == "cancelled"
 
-    preset = get_preset("rectangle")
-    full = simulate(preset.waypoints, start_pose=preset.start_pose)
     rows = record["log_rows"]
     assert 0 < rows < len(full.trace)
     metrics = record["metrics"]
