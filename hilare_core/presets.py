@@ -1,14 +1,17 @@
-"""Named example paths: the paper's step, rectangle and cursive "So" trajectories."""
+"""Named example paths: the paper's step, rectangle, cursive "So" and PRM-planned trajectories."""
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from hilare_core.errors import InputError
+from hilare_core.maps import ObstacleMap, parse_map
 from hilare_core.paths import default_start_pose
+from hilare_core.planner import PlanResult, plan_path
 
 
 @dataclass(frozen=True)
@@ -102,9 +105,41 @@ def _so() -> Preset:
     )
 
 
+@functools.lru_cache(maxsize=1)
+def _prm_plan() -> tuple[ObstacleMap, PlanResult]:
+    """The prm platform and its PRM path, planned once (seed 0); both are immutable."""
+    obstacle_map = parse_map(
+        {
+            "bounds": [0, 0, 1000, 1500],
+            "obstacles": [
+                {"polygon": [[100, 420], [380, 420], [380, 520], [100, 520]]},
+                {"polygon": [[620, 300], [760, 300], [760, 440], [620, 440]]},
+                {"circle": [420, 850, 80]},
+                {"circle": [800, 780, 70]},
+                {"polygon": [[520, 1080], [760, 1080], [760, 1180], [520, 1180]]},
+                {"polygon": [[130, 1120], [300, 1230], [130, 1300]]},
+            ],
+        }
+    )
+    return obstacle_map, plan_path(obstacle_map, (200, 200), (700, 1400), seed=0)
+
+
+def _prm() -> Preset:
+    obstacle_map, plan = _prm_plan()
+    return Preset(
+        "prm",
+        "The paper's autonomous run (§4.2.1): PRM waypoints from (200, 200) to (700, 1400) "
+        f"around six obstacles on a 1000 × 1500 mm platform ({plan.length_mm:.0f} mm).",
+        plan.waypoints,
+        default_start_pose(plan.waypoints),
+        obstacle_map.as_dict(),
+    )
+
+
 _BUILDERS: dict[str, Callable[[], Preset]] = {
     "step": _step,
     "rectangle": _rectangle,
+    "prm": _prm,
     "so": _so,
 }
 
