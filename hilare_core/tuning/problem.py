@@ -6,14 +6,21 @@ other controller field keeps its value in `base` (the paper's Table 1 values by 
 objectives, both minimised, are the average cross-track error [mm] and an average velocity
 error [mm/s], each the mean over the tuning paths.
 
-A run that does not reach the goal on every path gets both objectives set to
-`UNREACHED_PENALTY` + the path length it left unreached [mm] (summed over paths). The penalty
-exceeds any objective of a run that arrives, so such a run is dominated by every run that
-arrives, and among runs that fail the one that got further dominates.
+A run that does not reach the goal on every path has each objective f replaced by
+
+    UNREACHED_PENALTY (1e9) + u + s · f / (1 + f),
+
+u the path length [mm] it left unreached (from the last waypoint it reached, summed over paths)
+and s the shortest segment of the paths [mm]. The penalty exceeds any objective of a run that
+arrives (checked for the robot, see `TuningProblem`), so such a run is dominated by every run
+that arrives. Among runs that fail on one path, one that reached more waypoints dominates (the last
+term is below s), and runs that stopped at the same waypoint still compare by their errors,
+which leads the search out of a start where no run arrives.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 
@@ -22,9 +29,19 @@ from pymoo.core.problem import Problem
 
 from hilare_core.controller import CONTROLLER_FIELDS, ControllerParams
 from hilare_core.errors import InputError, require, require_finite
-from hilare_core.paths import default_start_pose, validate_start_pose, validate_waypoints
+from hilare_core.paths import (
+    MAX_COORDINATE_MM,
+    default_start_pose,
+    validate_start_pose,
+    validate_waypoints,
+)
 from hilare_core.robot import RobotSpec
-from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, simulate_batch
+from hilare_core.simulate import (
+    DEFAULT_VELOCITY_WINDOW_S,
+    MAX_DURATION_S,
+    kernel_arguments,
+    simulate_batch,
+)
 
 TUNED_FIELDS = ("k1", "k2", "k3", "v_max_mm_s", "omega_max_rad_s")
 # Table 2 of the paper: the ranges the parameters were optimised within.
@@ -37,8 +54,6 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
 }
 CROSS_TRACK_METRIC = "avg_cross_track_error_mm"
 VELOCITY_METRICS = ("avg_linear_velocity_error_mm_s", "avg_command_velocity_error_mm_s")
-# Larger than any average error of a run that arrives: the robot's travel is bounded by the
-# coordinate limit (1e5 mm) and its speed by the motors, so both objectives stay far below this.
 UNREACHED_PENALTY = 1e9
 
 _TUNED_COLUMNS = [CONTROLLER_FIELDS.index(name) for name in TUNED_FIELDS]
@@ -136,9 +151,28 @@ class TuningProblem(Problem):
         self.parameter_bounds = validate_bounds(bounds, base)
         self.base = base or ControllerParams()
         self.robot = robot or RobotSpec()
+        # Bounds on the objectives of a run that arrives: it is never further from the path
+        # than the start is from a waypoint plus what it can drive in the longest run, and
+        # its speed error is at most its top speed plus v_r.
+        worst_mm = 2 * math.sqrt(2) * MAX_COORDINATE_MM
+        worst_mm += self.robot.max_linear_mm_s * MAX_DURATION_S + self.base.v_r_mm_s
+        require(
+            worst_mm < UNREACHED_PENALTY,
+            "robot",
+            f"is too fast for the tuning's penalty of runs that miss the goal ({worst_mm:g})",
+        )
         self.velocity_window_s = velocity_window_s
+        for i, (waypoints, pose) in enumerate(zip(self.waypoints, self.start_poses, strict=True)):
+            try:  # the simulator's own checks: run duration, velocity window
+                kernel_arguments(waypoints, pose, self.robot, self.base, velocity_window_s)
+            except InputError as exc:
+                field = f"paths[{i}]" if exc.field == "waypoints" else exc.field
+                raise InputError(field, exc.rule) from None
         self.objective_names = (CROSS_TRACK_METRIC, velocity_metric)
         self._unreached = [_unreached_mm(w) for w in self.waypoints]
+        segments = np.concatenate([np.hypot(*np.diff(w, axis=0).T) for w in self.waypoints])
+        positive = segments[segments > 0.0]
+        self._shortest_segment_mm = float(positive.min()) if len(positive) else 1.0
         low, high = np.array([self.parameter_bounds[name] for name in TUNED_FIELDS]).T
         super().__init__(n_var=len(TUNED_FIELDS), n_obj=2, xl=low, xu=high)
 
@@ -178,7 +212,8 @@ class TuningProblem(Problem):
             failed = failed | (batch.metric("reached_goal") == 0.0)
             unreached_mm = unreached_mm + unreached[np.sum(~np.isnan(batch.arrivals_s), axis=1)]
         F = np.mean(per_path, axis=0)
-        F[failed] = UNREACHED_PENALTY + unreached_mm[failed, None]
+        tie_break = self._shortest_segment_mm * F[failed] / (1.0 + F[failed])
+        F[failed] = UNREACHED_PENALTY + unreached_mm[failed, None] + tie_break
         return F
 
     def _evaluate(self, X, out, *args, **kwargs) -> None:

@@ -179,12 +179,10 @@ def run_tuning(
     problem = TuningProblem(paths, start_poses, bounds=bounds, velocity_metric=velocity_metric)
     ref = reference_point(problem)
     solver = ALGORITHMS[algorithm](particles)
-    solver.setup(problem, termination=MaximumFunctionCallTermination(evaluations), seed=seed)
-    cancelled = False
-    while solver.has_next():
-        if cancel is not None and cancel.is_set():
-            cancelled = True
-            break
+    cancelled = cancel is not None and cancel.is_set()
+    if not cancelled:  # (pymoo's MOPSO_CD evaluates a population in setup)
+        solver.setup(problem, termination=MaximumFunctionCallTermination(evaluations), seed=seed)
+    while not cancelled and solver.has_next():
         solver.next()
         if on_progress is not None:
             front = front_of(problem, *solver.opt.get("X", "F"))
@@ -198,6 +196,7 @@ def run_tuning(
                     hypervolume=hypervolume(front, ref),
                 )
             )
+        cancelled = cancel is not None and cancel.is_set() and solver.has_next()
     front = [] if solver.opt is None else front_of(problem, *solver.opt.get("X", "F"))
     return TuningResult(
         front=front,

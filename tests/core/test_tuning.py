@@ -66,8 +66,24 @@ def test_a_run_that_misses_the_goal_is_dominated_by_every_run_that_arrives():
     F = problem.objectives(np.vstack([arrive, stuck]))
     assert np.all(F[:2] < 100.0)
     assert np.all(dominates(F[:2], F[2:]))
-    # It reached waypoint 1 only: the other five 200 mm segments are left.
-    np.testing.assert_array_equal(F[2], UNREACHED_PENALTY + 1000.0)
+    # It reached waypoint 1 only: the other five 200 mm segments are left, plus a tie-break
+    # below the shortest segment (200 mm) from its own errors.
+    assert np.all((F[2] > UNREACHED_PENALTY + 1000.0) & (F[2] < UNREACHED_PENALTY + 1200.0))
+
+
+def test_among_failing_runs_the_one_that_got_further_dominates():
+    preset = get_preset("step")
+    problem = TuningProblem([preset.waypoints], [preset.start_pose])
+    # omega_max 0 or 0.05 rad/s: lost after waypoint 1; 0.2 rad/s: lost before the goal
+    X = [[0.0247, 2.9671, 0.552, 41.0, w] for w in (0.0, 0.0, 0.05, 0.2)]
+    X[1][0] = 1.0  # same waypoint as X[0], different errors
+    F = problem.objectives(problem.controller_matrix(X))
+    assert np.all(F > UNREACHED_PENALTY)
+    left = np.floor((F[:, 0] - UNREACHED_PENALTY) / 200.0) * 200.0
+    np.testing.assert_array_equal(left, [1000.0, 1000.0, 1000.0, 200.0])
+    assert not np.array_equal(F[0], F[1])
+    for i, j in [(a, b) for a in range(4) for b in range(4) if left[a] < left[b]]:
+        assert dominates(F[i : i + 1], F[j : j + 1])[0]
 
 
 def test_objectives_are_the_metrics_of_simulate_and_the_mean_over_paths():
@@ -216,10 +232,11 @@ def test_cancel_from_another_thread_stops_within_one_iteration():
     assert result.evaluations == 12 * len(flag_at_callback) < 12000
 
 
-def test_cancel_before_start_evaluates_nothing():
+@pytest.mark.parametrize("algorithm", list(ALGORITHMS))
+def test_cancel_before_start_evaluates_nothing(algorithm):
     cancel = threading.Event()
     cancel.set()
-    result = _tune(cancel=cancel)
+    result = _tune(algorithm=algorithm, cancel=cancel)
     assert result.cancelled and result.evaluations == 0 and result.front == []
     assert result.hypervolume == 0.0
 
@@ -237,11 +254,26 @@ def test_cancel_before_start_evaluates_nothing():
         ({"bounds": {"k2": "wide"}}, "bounds.k2"),
         ({"velocity_metric": "speed"}, "velocity_metric"),
         ({"start_poses": [None, None]}, "start_poses"),
+        ({"start_poses": [(0.0, 0.0)]}, "start_poses[0]"),
     ],
 )
 def test_bad_input_names_the_field(kwargs, field):
     with pytest.raises(InputError) as info:
         _tune(**kwargs)
+    assert info.value.field == field
+
+
+@pytest.mark.parametrize(
+    ("paths", "field"),
+    [
+        ([], "paths"),
+        ([[[0.0, 0.0]]], "paths[0]"),
+        ([L_PATH, [[0.0, 0.0], [90_000.0, 0.0]]], "paths[1]"),  # longer than the longest run
+    ],
+)
+def test_bad_paths_are_refused_before_any_simulation(paths, field):
+    with pytest.raises(InputError) as info:
+        run_tuning(paths, evaluations=12, particles=12)
     assert info.value.field == field
 
 
