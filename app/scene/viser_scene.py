@@ -89,6 +89,14 @@ def _yaw_wxyz(theta_rad: float) -> tuple[float, float, float, float]:
     return (math.cos(theta_rad / 2), 0.0, 0.0, math.sin(theta_rad / 2))
 
 
+def _plot_data(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """uPlot data of at least 2 points: an empty series becomes a flat placeholder (an empty
+    chart loses its x scale for good), a single point is doubled."""
+    if len(x) == 0:
+        return np.array([0.0, 1.0]), np.zeros(2)
+    return (np.repeat(x, 2), np.repeat(y, 2)) if len(x) == 1 else (x, y)
+
+
 def _fmt(value: float | None, unit: str, digits: int = 2) -> str:
     return "–" if value is None else f"{value:.{digits}f} {unit}"
 
@@ -520,7 +528,7 @@ class ViserScene:
             viser.uplot.Series(label="", stroke="#dc283c", width=1.5),
         )
         common = dict(scales={"x": {"time": False}}, aspect=2.0, legend={"show": False})
-        empty = (np.zeros(0), np.zeros(0))
+        empty = _plot_data(np.zeros(0), np.zeros(0))
         self.cte_plot = gui.add_uplot(empty, series, title="Cross-track error [mm]", **common)
         self.velocity_plot = gui.add_uplot(
             empty,
@@ -563,7 +571,7 @@ class ViserScene:
         self.tune_progress = gui.add_progress_bar(0.0)
         self.tune_status = gui.add_markdown("Tunes k1, k2, k3, v_max, ω_max on the current path.")
         self.front_plot = gui.add_uplot(
-            (np.zeros(0), np.zeros(0)),
+            _plot_data(np.zeros(0), np.zeros(0)),
             (
                 viser.uplot.Series(label="cross-track [mm]"),
                 viser.uplot.Series(
@@ -803,7 +811,7 @@ class ViserScene:
         if not front:
             return
         objectives = np.array([list(p["objectives"].values()) for p in front])
-        self.front_plot.data = (objectives[:, 0], objectives[:, 1])
+        self.front_plot.data = _plot_data(objectives[:, 0], objectives[:, 1])
         self.front_choice.options = [
             f"{i + 1}: {f[0]:.2f} mm, {f[1]:.2f} mm/s" for i, f in enumerate(objectives)
         ]
@@ -864,8 +872,8 @@ class ViserScene:
             record, pose = playback.record, playback.pose
             cte = playback.cross_track.arrays()
             velocity = playback.velocity.arrays()
-        self.cte_plot.data = cte
-        self.velocity_plot.data = velocity
+        self.cte_plot.data = _plot_data(*cte)
+        self.velocity_plot.data = _plot_data(*velocity)
         status = record["status"]
         if status_changed:
             active = status in ("queued", "running", "paused")
