@@ -159,9 +159,8 @@ class RunEvent:
 class _RunningMetrics:
     """Per-tick running values of a simulated run's metrics, for the pose events.
 
-    The velocity error is measured as the kernel measures it (design.md §4.7): the centre's
-    displacement over the trailing window divided by the window; the averages at the last tick
-    equal the run's metrics.
+    The velocity error is the core's `measured_velocity_mm_s` (design.md §4.7) minus v_r; the
+    averages at the last tick equal the run's metrics.
     """
 
     def __init__(self, result: SimulationResult) -> None:
@@ -169,12 +168,10 @@ class _RunningMetrics:
         v_r = result.params.v_r_mm_s
         self.avg_cte = np.cumsum(result.column("cross_track_error_mm")) / ticks
         self.command_error = result.column("v_cmd_mm_s") - v_r
-        window = max(1, int(round(result.velocity_window_s / result.robot.dt_s)))
-        positions = np.vstack([result.start_pose[:2], result.trace[:, 1:3]])
-        moved = np.hypot(*(positions[window:] - positions[:-window]).T)
-        error = moved / (window * result.robot.dt_s) - v_r
-        # Row i is tick i + 1; the window is full from tick `window` on.
-        self.first_velocity_row = window - 1
+        measured = result.measured_velocity_mm_s()
+        # Row i is tick i + 1; the leading NaN rows are the ticks before the window filled.
+        self.first_velocity_row = int(np.count_nonzero(np.isnan(measured)))
+        error = measured[self.first_velocity_row :] - v_r
         self.velocity_error = error
         self.avg_velocity_error = np.cumsum(np.abs(error)) / np.arange(1, len(error) + 1)
 

@@ -14,16 +14,17 @@ One connection serves all threads behind a lock; every statement commits on its 
 
 from __future__ import annotations
 
+import io
 import json
-import os
 import sqlite3
-import tempfile
 import threading
 from collections.abc import Callable, Iterable
 from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
+
+from hilare_core.logs import write_atomic
 
 DATABASE_NAME = "hilare.sqlite3"
 LOG_FORMATS = ("csv", "json")
@@ -188,15 +189,10 @@ class Storage:
         return self.logs_dir / f"{run_id}.npy"
 
     def save_trace(self, run_id: str, trace: np.ndarray) -> None:
-        """Write the trace through a temporary file and a rename, so no half file is ever seen."""
-        fd, tmp = tempfile.mkstemp(dir=self.logs_dir, prefix=f".{run_id}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as handle:
-                np.save(handle, trace, allow_pickle=False)
-            os.replace(tmp, self.trace_path(run_id))
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        """Write the trace as .npy through a temporary file and a rename (no half file)."""
+        buffer = io.BytesIO()
+        np.save(buffer, trace, allow_pickle=False)
+        write_atomic(self.trace_path(run_id), buffer.getvalue())
 
     def load_trace(self, run_id: str) -> np.ndarray:
         """The trace written by `save_trace`."""

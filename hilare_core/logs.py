@@ -51,14 +51,15 @@ def log_json_document(result: SimulationResult) -> dict:
     return {**log_metadata(result), "columns": columns}
 
 
-def write_atomic(path: str | Path, text: str) -> None:
-    """Write text to path through a temporary file and a rename, so no half file is ever seen."""
+def write_atomic(path: str | Path, data: str | bytes) -> None:
+    """Write text (UTF-8) or bytes to path through a temporary file and a rename, so no half
+    file is ever seen."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
-            handle.write(text)
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data.encode("utf-8") if isinstance(data, str) else data)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

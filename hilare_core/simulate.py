@@ -247,6 +247,19 @@ class SimulationResult:
         """One trace column by its name in TRACE_COLUMNS."""
         return self.trace[:, TRACE_COLUMNS.index(name)]
 
+    def measured_velocity_mm_s(self) -> np.ndarray:
+        """Per tick, the centre's displacement over the trailing velocity window / the window.
+
+        What a camera measures (design.md §4.7) [mm/s]; NaN until the window has filled. The mean
+        of |measured - v_r| over the other ticks is `avg_linear_velocity_error_mm_s`.
+        """
+        window = _window_ticks(self.velocity_window_s, self.robot)
+        positions = np.vstack([self.start_pose[:2], self.trace[:, 1:3]])
+        speed = np.full(len(self.trace), np.nan)
+        moved = positions[window:] - positions[:-window]
+        speed[window - 1 :] = np.sqrt(np.sum(moved * moved, axis=1)) / (window * self.robot.dt_s)
+        return speed
+
 
 @dataclass(frozen=True)
 class BatchResult:

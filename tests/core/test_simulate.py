@@ -213,3 +213,14 @@ def test_batch_accepts_an_array_of_parameter_rows():
     assert batch.metrics(0) == single.metrics
     assert batch.metric("avg_cross_track_error_mm")[0] == single.metrics["avg_cross_track_error_mm"]
     assert batch.metrics(1) != single.metrics
+
+
+def test_measured_velocity_per_tick_averages_to_the_kernels_metric():
+    preset = get_preset("so")
+    result = simulate(preset.waypoints, start_pose=preset.start_pose, velocity_window_s=0.1)
+    measured = result.measured_velocity_mm_s()
+    assert np.all(np.isnan(measured[:99])) and not np.any(np.isnan(measured[99:]))
+    error = np.mean(np.abs(measured[99:] - PAPER.v_r_mm_s))
+    assert error == pytest.approx(result.metrics["avg_linear_velocity_error_mm_s"], rel=1e-9)
+    x, y = result.column("x_mm"), result.column("y_mm")
+    assert measured[500] == pytest.approx(math.hypot(x[500] - x[400], y[500] - y[400]) / 0.1)
