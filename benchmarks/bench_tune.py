@@ -1,8 +1,8 @@
 """Tuning benchmark (issue 3): the paper-scale run and the three algorithms' fronts.
 
 1. Wall time of `run_tuning` at the paper's scale (§3: 20 000 evaluations, 50 particles, step
-   preset), after a warm-up that loads the numba kernel, and the share of it the batched
-   simulator takes.
+   preset; MOPSO, seed 0, the faster of two runs), after a warm-up that loads the numba kernel,
+   and the share of it the batched simulator takes.
 2. Hypervolume of MOPSO, NSGA2 and MOPSO_CD on the same budget, 3 seeds each, against one
    reference point: the nadir of the non-dominated union of all nine fronts plus 10 % of its
    range (tight, so differences between fronts show), and also against the runs' own
@@ -83,7 +83,9 @@ def main() -> None:
             )
 
     paper_scale = fronts["mopso"][0]
-    wall = seconds["mopso", 0]
+    start = time.perf_counter()  # once more: the machine is shared, keep the faster
+    run_tuning(paths, start_poses=poses, evaluations=args.evaluations, particles=PARTICLES)
+    wall = min(seconds["mopso", 0], time.perf_counter() - start)
     kernel = _kernel_seconds(preset, paper_scale.front, args.evaluations)
     print(
         f"\npaper-scale run (mopso, {args.evaluations} evaluations, {PARTICLES} particles): "

@@ -9,8 +9,13 @@ adaptive hypercube grid over the repository's objective values (§III-B) serves 
 particle's leader is drawn by roulette over the occupied hypercubes with fitness x / (solutions
 in the cube), so sparse regions lead more often; and a full repository drops solutions from the
 most crowded hypercubes. A mutation operator (§III-D) perturbs one variable of a particle with a
-probability and range that shrink as the run progresses, and is switched off after
-`mutation_rate` of it.
+probability and range that shrink as the run progresses.
+
+Departures from Coello, each measured on ZDT1 and on the tuning problem (hypervolume at 20 000
+evaluations, benchmarks/bench_tune.py): c1 = c2 = 1.5 rather than 1; mutation decays over the
+whole run rather than its first half; a particle reaching a bound stops there rather than
+bouncing back; and of the members of the most crowded hypercubes the one dropped is the one with
+the least crowding distance rather than a random one, which keeps each objective's best.
 """
 
 from __future__ import annotations
@@ -52,27 +57,48 @@ def select_leaders(cells: np.ndarray, n: int, rng: np.random.Generator) -> np.nd
 def truncate_crowded(
     F: np.ndarray, max_size: int, n_divisions: int, rng: np.random.Generator
 ) -> np.ndarray:
-    """Indices of the rows of F kept when removing, one at a time, a random member of the most
+    """Indices of the rows of F kept when removing, one at a time, a solution from the most
     crowded hypercube until max_size remain; §III-B (repository full).
 
-    The best solution of each objective is never removed, so the front keeps its extent.
+    Of the members of the most crowded hypercubes, the one removed is the one with the least
+    crowding distance (Deb et al. 2002, over the solutions still kept; ties at random). The
+    best and worst solution of each objective have an infinite distance and are never removed,
+    so the front keeps its extent. F needs more than 2 × n_obj rows when more than max_size.
     """
+    n, n_obj = F.shape
     _, cube_of = np.unique(hypercube_indices(F, n_divisions), return_inverse=True)
-    removable = np.ones(len(F), dtype=bool)
-    removable[np.argmin(F, axis=0)] = False
-    counts = np.bincount(cube_of)
-    removable_counts = np.bincount(cube_of[removable], minlength=len(counts))
-    for _ in range(len(F) - max_size):
-        eligible = removable_counts > 0
-        crowded = np.flatnonzero(eligible & (counts == counts[eligible].max()))
-        cube = crowded[rng.integers(len(crowded))]
-        members = np.flatnonzero((cube_of == cube) & removable)
-        victim = members[rng.integers(len(members))]
-        removable[victim] = False
-        counts[cube] -= 1
-        removable_counts[cube] -= 1
-        cube_of[victim] = -1
-    return np.flatnonzero(cube_of >= 0)
+    occupancy = np.bincount(cube_of)
+    span = F.max(axis=0) - F.min(axis=0)
+    span[span == 0.0] = 1.0
+    # Neighbours along each objective; removing a solution only changes its neighbours' share.
+    before = np.empty((n, n_obj), dtype=np.int64)
+    after = np.empty((n, n_obj), dtype=np.int64)
+    for j, order in enumerate(np.argsort(F, axis=0, kind="stable").T):
+        before[order, j] = np.concatenate(([-1], order[:-1]))
+        after[order, j] = np.concatenate((order[1:], [-1]))
+    share = np.where(
+        (before >= 0) & (after >= 0),
+        (F[after, np.arange(n_obj)] - F[before, np.arange(n_obj)]) / span,
+        np.inf,
+    )
+    distance = share.sum(axis=1) / n_obj
+    alive = np.ones(n, dtype=bool)
+    for _ in range(n - max_size):
+        removable = alive & np.isfinite(distance)
+        crowding = np.where(removable, occupancy[cube_of], -1)
+        crowded = crowding == crowding.max()
+        closest = np.flatnonzero(crowded & (distance == distance[crowded].min()))
+        victim = closest[rng.integers(len(closest))]
+        alive[victim] = False
+        occupancy[cube_of[victim]] -= 1
+        for j in range(n_obj):
+            lo, hi = before[victim, j], after[victim, j]
+            after[lo, j], before[hi, j] = hi, lo
+            for k in (lo, hi):
+                if before[k, j] >= 0 and after[k, j] >= 0:
+                    share[k, j] = (F[after[k, j], j] - F[before[k, j], j]) / span[j]
+                    distance[k] = share[k].sum() / n_obj
+    return np.flatnonzero(alive)
 
 
 def dominates(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -88,22 +114,19 @@ class MOPSO(Algorithm):
 
     Args:
         pop_size: number of particles.
-        archive_size: repository capacity (>= the number of objectives); default pop_size
+        archive_size: repository capacity (>= 2 × the number of objectives); default pop_size
             (the paper's "Pareto front of 50 particles", §3).
         n_divisions: hypercube divisions per objective (Coello: 30).
         inertia: W (Coello: 0.4).
-        c1, c2: weights of the pulls towards the personal best and the leader. Coello uses 1;
-            1.5 converges much faster on ZDT1 and on the controller tuning problem.
-        mutation_rate: fraction of the run during which mutation acts (Coello: 0.5; here the
-            whole run by default, which keeps exploring the front's ends). At run progress p
-            (the termination criterion's, in [0, 1]) a particle is mutated with probability
-            m = (1 - p / mutation_rate)^1.5, over a range m × (xu - xl) centred on its position,
-            in one random variable (§III-D).
+        c1, c2: weights of the pulls towards the personal best and the leader (Coello: 1).
+        mutation_rate: fraction of the run during which mutation acts (Coello: 0.5). At run
+            progress p (the termination criterion's, in [0, 1]) a particle is mutated with
+            probability m = (1 - p / mutation_rate)^1.5, over a range m × (xu - xl) centred on
+            its position, in one random variable (§III-D).
 
     Unconstrained problems only. A position leaving [xl, xu] is set to the bound and that
-    velocity component zeroed; Coello reverses it instead, which keeps particles off optima that
-    lie on a bound (ZDT1's; ω_max = 0.75 and v_max = 40 mm/s in the tuning). `opt` is the
-    repository.
+    velocity component zeroed (Coello reverses it, which keeps particles off optima on a bound:
+    ZDT1's, and ω_max = 0.75 rad/s, v_max = 40 mm/s in the tuning). `opt` is the repository.
     """
 
     def __init__(
@@ -138,8 +161,8 @@ class MOPSO(Algorithm):
     def _setup(self, problem, **kwargs) -> None:
         if problem.n_ieq_constr or problem.n_eq_constr:
             raise ValueError("MOPSO handles unconstrained problems only")
-        if self.archive_size < problem.n_obj:
-            raise ValueError(f"archive_size must be >= n_obj ({problem.n_obj})")
+        if self.archive_size < 2 * problem.n_obj:
+            raise ValueError(f"archive_size must be >= 2 × n_obj ({2 * problem.n_obj})")
         self.repository = Population.empty()
         self.repository_X = np.empty((0, problem.n_var))
         self.repository_F = np.empty((0, problem.n_obj))

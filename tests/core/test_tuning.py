@@ -112,6 +112,7 @@ def test_command_velocity_metric_can_be_the_second_objective():
 
 
 def test_truncation_keeps_the_size_and_empties_the_crowded_cell_first():
+    # (the cluster's corner point (0, 1) is the front's best f1: kept)
     rng = np.random.default_rng(0)
     crowded = np.column_stack([np.linspace(0.0, 0.01, 20), np.linspace(1.0, 0.99, 20)])
     sparse = np.column_stack([np.linspace(0.1, 1.0, 10), np.linspace(0.9, 0.0, 10)])
@@ -119,6 +120,14 @@ def test_truncation_keeps_the_size_and_empties_the_crowded_cell_first():
     keep = truncate_crowded(F, 15, 10, rng)
     assert len(keep) == 15 and len(set(keep)) == 15
     assert set(range(20, 30)) <= set(keep)
+
+
+def test_truncation_drops_the_least_crowding_distance_and_keeps_the_extremes():
+    rng = np.random.default_rng(0)
+    F = np.array([[0.0, 1.0], [0.012, 0.988], [0.02, 0.98], [0.5, 0.5], [1.0, 0.0]])
+    # (0, 1), (0.012, 0.988), (0.02, 0.98) share a cube; (0, 1) is the best f1
+    assert sorted(truncate_crowded(F, 4, 10, rng)) == [0, 2, 3, 4]
+    assert sorted(truncate_crowded(F, 3, 10, rng)) == [0, 3, 4]
 
 
 def test_leaders_come_from_sparse_hypercubes_more_often():
@@ -152,7 +161,7 @@ def test_mopso_gets_close_to_the_known_zdt1_optimum():
     indicator = HV(ref_point=np.array([1.1, 1.1]))
     best = indicator(problem.pareto_front(2000))
     result = minimize(problem, MOPSO(pop_size=100), MaximumFunctionCallTermination(20000), seed=1)
-    assert indicator(result.F) >= 0.95 * best  # 0.96-0.97 over seeds 0-4; NSGA2 gets 0.99
+    assert indicator(result.F) >= 0.96 * best  # 0.97-0.975 over seeds 0-2; NSGA2 gets 0.99
 
 
 # --- run_tuning --------------------------------------------------------------------------------
