@@ -43,10 +43,16 @@ def register(subparsers) -> None:
     source.add_argument(
         "--waypoints", nargs="+", metavar="FILE", help="waypoint file(s); objectives are means"
     )
-    parser.add_argument("--algorithm", choices=tuple(ALGORITHMS), default="mopso")
-    parser.add_argument("--evaluations", type=int, default=20000, help="simulation budget")
-    parser.add_argument("--particles", type=int, default=50, help="population and front size")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--algorithm", choices=tuple(ALGORITHMS), default="mopso", help="default: mopso"
+    )
+    parser.add_argument(
+        "--evaluations", type=int, default=20000, metavar="N", help="simulations (default 20000)"
+    )
+    parser.add_argument(
+        "--particles", type=int, default=50, metavar="N", help="swarm and front size (default 50)"
+    )
+    parser.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default 0)")
     parser.add_argument(
         "--velocity-metric",
         choices=VELOCITY_METRICS,
@@ -125,7 +131,7 @@ def _progress_bar(stream):
 
 def _run_interruptibly(**kwargs) -> TuningResult:
     """run_tuning in a worker thread; Ctrl-C sets its cancel flag and waits for the iteration."""
-    cancel = threading.Event()
+    cancel, finished = threading.Event(), threading.Event()
     outcome: dict = {}
 
     def work() -> None:
@@ -133,16 +139,17 @@ def _run_interruptibly(**kwargs) -> TuningResult:
             outcome["result"] = run_tuning(cancel=cancel, **kwargs)
         except BaseException as exc:  # handed to the main thread
             outcome["error"] = exc
+        finally:
+            finished.set()
 
-    worker = threading.Thread(target=work, name="hilare-tune", daemon=True)
-    worker.start()
-    try:
-        while worker.is_alive():
-            worker.join(0.2)
+    threading.Thread(target=work, name="hilare-tune", daemon=True).start()
+    try:  # an Event, not Thread.join: a join interrupted by Ctrl-C can return early (3.10/3.11)
+        while not finished.wait(0.2):
+            pass
     except KeyboardInterrupt:
         cancel.set()
         sys.stderr.write("\ninterrupted: stopping after this iteration\n")
-        worker.join()
+        finished.wait()
     if "error" in outcome:
         raise outcome["error"]
     return outcome["result"]
