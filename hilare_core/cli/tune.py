@@ -198,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
         Path(args.out).write_text(json.dumps(result.as_dict(), indent=1) + "\n", encoding="utf-8")
     if args.pick_out and picked is not None:
         Path(args.pick_out).write_text(json.dumps(picked, indent=1) + "\n", encoding="utf-8")
-    if args.plot:
+    if args.plot and result.front:
         from hilare_core.tuning.plot import plot_front
 
         plot_front(

@@ -149,7 +149,7 @@ class MOPSO(Algorithm):
         self.c1 = float(c1)
         self.c2 = float(c2)
         self.mutation_rate = float(mutation_rate)
-        # Arrays mirroring the populations: reading them back from pymoo individuals is slow.
+        # Arrays mirroring the swarm and the repository: pymoo's per-individual reads are slow.
         self.X: np.ndarray | None = None
         self.velocity: np.ndarray | None = None
         self.pbest_X: np.ndarray | None = None
@@ -174,7 +174,7 @@ class MOPSO(Algorithm):
         return Population.new("X", self.X)
 
     def _initialize_advance(self, infills=None, **kwargs) -> None:
-        F = infills.get("F")
+        self.X, F = infills.get("X", "F")
         self.pbest_X, self.pbest_F = self.X.copy(), F
         self._update_repository(infills, F)
 
@@ -216,7 +216,7 @@ class MOPSO(Algorithm):
         return X
 
     def _advance(self, infills=None, **kwargs) -> None:
-        F = infills.get("F")
+        self.X, F = infills.get("X", "F")
         self._update_pbest(F)
         self._update_repository(infills, F)
         self.pop = infills

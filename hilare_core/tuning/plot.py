@@ -22,7 +22,7 @@ def plot_front(
     picked: dict | None = None,
     title: str = "",
 ) -> None:
-    """Write the front (points of `TuningResult.front`) to a PNG at path.
+    """Write the front (the non-empty `TuningResult.front`) to a PNG at path.
 
     Args:
         reference: a point to mark (e.g. `evaluate_params(paths, ControllerParams())`, the
@@ -31,7 +31,7 @@ def plot_front(
     """
     from matplotlib.figure import Figure
 
-    names = list((front[0] if front else reference or picked)["objectives"])
+    names = list(front[0]["objectives"])
     fig = Figure(figsize=(7.0, 5.0), dpi=120, layout="constrained")
     ax = fig.add_subplot()
     xs = [p["objectives"][names[0]] for p in front]
