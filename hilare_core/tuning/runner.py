@@ -14,16 +14,42 @@ from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.core.algorithm import Algorithm
 from pymoo.indicators.hv import HV
 from pymoo.termination.max_eval import MaximumFunctionCallTermination
+from pymoo.util.archive import RandomTruncation
 
 from hilare_core.controller import ControllerParams
 from hilare_core.errors import require
 from hilare_core.tuning.mopso import MOPSO
 from hilare_core.tuning.problem import UNREACHED_PENALTY, VELOCITY_METRICS, TuningProblem
 
+
+class _SeededTruncation(RandomTruncation):
+    """Random archive truncation drawing from a given generator."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def __call__(self, sols, k):
+        return self.rng.choice(sols, size=k, replace=False)
+
+
+class SeededMOPSO_CD(MOPSO_CD):
+    """pymoo's MOPSO_CD, reproducible under a seed.
+
+    MOPSO_CD keeps its archive in `Algorithm.archive`, which `Algorithm.advance` then updates
+    again, truncating it with an unseeded generator (pymoo 0.6.2), so seeded runs differ. Here
+    that truncation draws from the run's seeded generator; the algorithm is otherwise unchanged.
+    """
+
+    def _update_archive(self, pop):
+        archive = super()._update_archive(pop)
+        archive.truncation = _SeededTruncation(self.random_state)
+        return archive
+
+
 ALGORITHMS: dict[str, Callable[[int], Algorithm]] = {
     "mopso": lambda particles: MOPSO(pop_size=particles, archive_size=particles),
     "nsga2": lambda particles: NSGA2(pop_size=particles),
-    "mopso_cd": lambda particles: MOPSO_CD(pop_size=particles, archive_size=particles),
+    "mopso_cd": lambda particles: SeededMOPSO_CD(pop_size=particles, archive_size=particles),
 }
 
 

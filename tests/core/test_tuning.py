@@ -187,9 +187,12 @@ def test_front_is_non_dominated_within_bounds_and_reaches_the_goal(algorithm):
 
 @pytest.mark.parametrize("algorithm", list(ALGORITHMS))
 def test_a_seed_gives_the_same_front_twice(algorithm):
-    first = _tune(algorithm=algorithm, seed=7).as_dict()
-    assert _tune(algorithm=algorithm, seed=7).as_dict() == first
-    assert _tune(algorithm=algorithm, seed=8).as_dict()["front"] != first["front"]
+    # 6 particles for 30 iterations: the archives fill and get truncated (where pymoo's own
+    # MOPSO_CD draws from an unseeded generator)
+    first = _tune(algorithm=algorithm, seed=7, particles=6, evaluations=180).as_dict()
+    for _ in range(2):
+        assert _tune(algorithm=algorithm, seed=7, particles=6, evaluations=180).as_dict() == first
+    assert _tune(algorithm=algorithm, seed=8, particles=6, evaluations=180).as_dict() != first
 
 
 def test_progress_every_iteration_ends_with_the_result():
