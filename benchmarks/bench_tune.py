@@ -2,7 +2,7 @@
 
 1. Wall time of `run_tuning` at the paper's scale (§3: 20 000 evaluations, 50 particles, step
    preset; MOPSO, seed 0, the faster of two runs), after a warm-up that loads the numba kernel,
-   and the share of it the batched simulator takes.
+   and a third run split into time in the batched simulator and time in the algorithm.
 2. Hypervolume of MOPSO, NSGA2 and MOPSO_CD on the same budget, 3 seeds each, against one
    reference point: the nadir of the non-dominated union of all nine fronts plus 10 % of its
    range (tight, so differences between fronts show), and also against the runs' own
@@ -23,11 +23,17 @@ import time
 import numpy as np
 from moocore import is_nondominated
 from pymoo.indicators.hv import HV
+from pymoo.termination.max_eval import MaximumFunctionCallTermination
 
 from hilare_core.controller import ControllerParams
 from hilare_core.presets import get_preset
-from hilare_core.simulate import simulate_batch
-from hilare_core.tuning import ALGORITHMS, compare_to_front, evaluate_params, run_tuning
+from hilare_core.tuning import (
+    ALGORITHMS,
+    TuningProblem,
+    compare_to_front,
+    evaluate_params,
+    run_tuning,
+)
 from hilare_core.tuning.problem import TUNED_FIELDS
 
 PARTICLES = 50
@@ -39,14 +45,21 @@ def _objectives(front: list[dict]) -> np.ndarray:
     return np.array([list(p["objectives"].values()) for p in front])
 
 
-def _kernel_seconds(preset, front: list[dict], evaluations: int) -> float:
-    """Time the batched simulator needs for `evaluations` runs like the front's."""
-    rows = [ControllerParams(**{**vars(ControllerParams()), **p["params"]}) for p in front]
-    batch = (rows * PARTICLES)[:PARTICLES]
+def _time_split(paths, poses, evaluations: int) -> tuple[float, float]:
+    """(seconds in the batched simulator, seconds in the rest) of one MOPSO run, driven by
+    ask / evaluate / tell as run_tuning drives it."""
+    problem = TuningProblem(paths, poses)
+    solver = ALGORITHMS["mopso"](PARTICLES)
+    solver.setup(problem, termination=MaximumFunctionCallTermination(evaluations), seed=0)
+    simulating = 0.0
     start = time.perf_counter()
-    for _ in range(5):
-        simulate_batch(preset.waypoints, batch, start_pose=preset.start_pose)
-    return (time.perf_counter() - start) / (5 * PARTICLES) * evaluations
+    while solver.has_next():
+        infills = solver.ask()
+        tick = time.perf_counter()
+        solver.evaluator.eval(problem, infills)
+        simulating += time.perf_counter() - tick
+        solver.tell(infills=infills)
+    return simulating, time.perf_counter() - start - simulating
 
 
 def main() -> None:
@@ -86,12 +99,13 @@ def main() -> None:
     start = time.perf_counter()  # once more: the machine is shared, keep the faster
     run_tuning(paths, start_poses=poses, evaluations=args.evaluations, particles=PARTICLES)
     wall = min(seconds["mopso", 0], time.perf_counter() - start)
-    kernel = _kernel_seconds(preset, paper_scale.front, args.evaluations)
+    simulating, rest = _time_split(paths, poses, args.evaluations)
     print(
         f"\npaper-scale run (mopso, {args.evaluations} evaluations, {PARTICLES} particles): "
-        f"{wall:.2f} s, of which the batched simulator ~{kernel:.2f} s "
-        f"({kernel / wall:.0%}); target <= {TARGET_SECONDS:g} s: "
-        f"{'met' if wall <= TARGET_SECONDS else 'NOT met'}"
+        f"{wall:.2f} s; target <= {TARGET_SECONDS:g} s: "
+        f"{'met' if wall <= TARGET_SECONDS else 'NOT met'}\n"
+        f"  a run split: batched simulator {simulating:.2f} s, MOPSO and pymoo {rest:.2f} s "
+        f"(load average now {os.getloadavg()[0]:.2f})"
     )
 
     union = np.vstack([_objectives(r.front) for runs in fronts.values() for r in runs])
@@ -137,7 +151,8 @@ def main() -> None:
             {
                 "seconds_20000_evals": round(wall, 3),
                 "evaluations": args.evaluations,
-                "simulator_seconds": round(kernel, 3),
+                "simulator_seconds": round(simulating, 3),
+                "algorithm_seconds": round(rest, 3),
                 "hypervolume": {n: round(v, 5) for n, v in mean.items()},
                 "hypervolume_reference_point": np.round(ref, 5).tolist(),
                 "hypervolume_own_reference": {
