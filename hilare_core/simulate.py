@@ -38,31 +38,25 @@ TRACE_COLUMNS = (
 DEFAULT_VELOCITY_WINDOW_S = 0.05
 _N_SUMMARY = len(SUMMARY_FIELDS)
 MAX_DURATION_S = 3600.0
+_HEADING_CACHE_SIZE = 4096  # a power of two
 
 
 @njit(cache=True)
-def posture_update(
-    x_mm: float,
-    y_mm: float,
-    theta_rad: float,
-    cos_theta: float,
-    sin_theta: float,
-    v_mm_s: float,
-    omega_rad_s: float,
-    dt_s: float,
-) -> tuple[float, float, float, float, float]:
-    """P_{i+1} = P_i + Ṗ_i·Δt with Ṗ_i of Eq. (2); Eq. (31).
+def position_update(
+    x_mm: float, y_mm: float, cos_theta: float, sin_theta: float, v_mm_s: float, dt_s: float
+) -> tuple[float, float]:
+    """(x, y) of P_{i+1} = P_i + Ṗ_i·Δt with Ṗ_i of Eq. (2) at heading θ_i; Eq. (31)."""
+    return x_mm + v_mm_s * cos_theta * dt_s, y_mm + v_mm_s * sin_theta * dt_s
 
-    Takes and returns (x, y, θ, cos θ, sin θ): the cosine and sine are recomputed only when θ
-    changes, which is exactly cos(θ), sin(θ) at a fraction of the cost.
+
+@njit(cache=True)
+def heading_rad(theta0_rad: float, net_turn_steps: int, turn_per_step_rad: float) -> float:
+    """θ after a net (right - left) step count: Eq. (31)'s θ_{i+1} = θ_i + ω_i·Δt, summed.
+
+    By Eq. (30) and (3) each tick's ω_i·Δt is (T_1 - T_2)·d_w·β / (2·w_T), so the sum is the
+    net step count times turn_per_step_rad = d_w·β / (2·w_T), without accumulated rounding.
     """
-    x_mm += v_mm_s * cos_theta * dt_s
-    y_mm += v_mm_s * sin_theta * dt_s
-    if omega_rad_s != 0.0:
-        theta_rad += omega_rad_s * dt_s
-        cos_theta = math.cos(theta_rad)
-        sin_theta = math.sin(theta_rad)
-    return x_mm, y_mm, theta_rad, cos_theta, sin_theta
+    return theta0_rad + net_turn_steps * turn_per_step_rad
 
 
 @njit(cache=True)
@@ -100,6 +94,12 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace):
 
     x, y, theta = start_pose[0], start_pose[1], start_pose[2]
     cos_t, sin_t = math.cos(theta), math.sin(theta)
+    # The heading takes one value per net step count: a direct-mapped cache of its cos and sin.
+    turn_per_step = d_w * beta / (2.0 * w_t)
+    net_turn = 0
+    cached_turn = np.full(_HEADING_CACHE_SIZE, np.iinfo(np.int64).min)
+    cached_cos = np.empty(_HEADING_CACHE_SIZE)
+    cached_sin = np.empty(_HEADING_CACHE_SIZE)
     ring_x = np.empty(window_ticks)
     ring_y = np.empty(window_ticks)
     ring_x[0] = x
@@ -158,7 +158,17 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace):
             v, omega = body_velocity(
                 stepped_rate(step_r, dt, beta), stepped_rate(step_l, dt, beta), w_t, d_w
             )
-            x, y, theta, cos_t, sin_t = posture_update(x, y, theta, cos_t, sin_t, v, omega, dt)
+            x, y = position_update(x, y, cos_t, sin_t, v, dt)
+            if step_r != step_l:
+                net_turn += step_r - step_l
+                theta = heading_rad(start_pose[2], net_turn, turn_per_step)
+                entry = net_turn & (_HEADING_CACHE_SIZE - 1)
+                if cached_turn[entry] != net_turn:
+                    cached_turn[entry] = net_turn
+                    cached_cos[entry] = math.cos(theta)
+                    cached_sin[entry] = math.sin(theta)
+                cos_t = cached_cos[entry]
+                sin_t = cached_sin[entry]
             distance += abs(v) * dt
             k_before = -1  # the pose moved: the cross-track error changes
         if k != k_before:
