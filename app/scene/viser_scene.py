@@ -26,10 +26,11 @@ import viser
 import viser.uplot
 
 from app.errors import Conflict, NotFound, QueueFull
-from app.runs import FINAL_STATUSES, MAX_SPEED, MIN_SPEED, RunEvent, RunManager
+from app.runs import ACTIVE_STATUSES, FINAL_STATUSES, MAX_SPEED, MIN_SPEED, RunEvent, RunManager
 from app.scene import geometry
 from app.scene.geometry import OBSTACLE_HEIGHT_MM, to_scene
 from app.scene.model import EDIT, MODE, MODES, OBSTACLES, PATH, SceneModel, SceneState
+from app.tuning_jobs import ACTIVE_STATUSES as TUNE_ACTIVE_STATUSES
 from app.tuning_jobs import TuneEvent, TuneManager
 from hilare_core.controller import ControllerParams
 from hilare_core.errors import InputError
@@ -40,6 +41,7 @@ from hilare_core.presets import preset_names
 logger = logging.getLogger(__name__)
 
 PLOT_HZ = 8.0
+TRAIL_HZ = 15.0
 PANEL_WIDTH_PX = 290
 SPEED_MAX_GUI = 50
 DEFAULT_SPEED = 10
@@ -58,13 +60,14 @@ GAIN_FIELDS = {
 }
 
 # Colours (RGB).
-WAYPOINT_COLOR = (40, 110, 220)
+WAYPOINT_COLOR = (15, 55, 170)
 FIRST_WAYPOINT_COLOR = (30, 170, 80)
-PATH_COLOR = (40, 110, 220)
+PATH_COLOR = (90, 150, 240)
 OBSTACLE_COLOR = (150, 120, 95)
 SELECTED_COLOR = (240, 140, 30)
 MARGIN_COLOR = (235, 120, 90)
 TRAIL_COLOR = (220, 40, 60)
+RUN_PATH_COLOR = (120, 120, 130)
 PAST_TRAIL_COLOR = (150, 60, 200)
 TARGET_COLOR = (250, 180, 0)
 PENDING_COLOR = (240, 140, 30)
@@ -73,7 +76,7 @@ GOAL_COLOR = (220, 40, 60)
 
 # Sizes [mm].
 BODY_RADIUS_MM = 35.0
-WAYPOINT_RADIUS_MM = 7.0
+WAYPOINT_RADIUS_MM = 8.0
 LINE_Z_MM = 1.0
 
 
@@ -126,8 +129,8 @@ class ViserScene:
         self._runs_dirty = threading.Event()
         self._shown_run: str | None = None  # the run the downloads and metrics refer to
         self._run_labels: dict[str, str] = {}
-        self._trail_chunks = 0
         self._obstacle_nodes = 0
+        self._target_index: int | None = None
         self.server: viser.ViserServer | None = None
 
     # Lifecycle ------------------------------------------------------------------------------
@@ -186,6 +189,9 @@ class ViserScene:
         scene = self.server.scene
         scene.set_up_direction("+z")
         scene.world_axes.visible = False
+        # Shadows cost more than a frame's budget under software WebGL, and a top view
+        # needs none.
+        scene.configure_default_lights(cast_shadow=False)
         self._robot_nodes()
 
     def _draw_platform(self, state: SceneState) -> None:
@@ -222,8 +228,8 @@ class ViserScene:
                 name, text, position=to_scene((x, y)), font_screen_scale=0.7
             )
         camera = self.server.initial_camera
-        camera.look_at = to_scene([(xmin + xmax) / 2, (ymin + ymax) / 2])
-        camera.position = to_scene([(xmin + xmax) / 2, (ymin + ymax) / 2 - 0.6 * h], 1.05 * h)
+        camera.look_at = to_scene([(xmin + xmax) / 2, ymin + 0.47 * h])
+        camera.position = to_scene([(xmin + xmax) / 2, ymin + 0.02 * h], 0.8 * h)
         camera.up = (0.0, 0.0, 1.0)
 
     def _on_model_change(self, changed: frozenset) -> None:
@@ -257,7 +263,7 @@ class ViserScene:
             colors = np.tile(np.array(WAYPOINT_COLOR, dtype=np.uint8), (len(points), 1))
             colors[0] = FIRST_WAYPOINT_COLOR
             vertices, faces = geometry.prism_mesh(
-                shapely.Point(0, 0).buffer(WAYPOINT_RADIUS_MM, quad_segs=4), 3.0
+                shapely.Point(0, 0).buffer(WAYPOINT_RADIUS_MM, quad_segs=4), 5.0
             )
             handles = scene.add_batched_meshes_simple(
                 "/path/waypoints",
@@ -287,8 +293,12 @@ class ViserScene:
                 head_radius=0.009,
                 head_length=0.018,
             )
-            if self.model.playback.status not in ("running", "paused"):
+            if self.model.playback.status not in ACTIVE_STATUSES:
                 self._place_robot(x, y, theta)
+        if self.model.playback.status not in ACTIVE_STATUSES:
+            # The trail of a run on another path would only confuse: an edit clears it.
+            scene.remove_by_name("/run")
+            scene.remove_by_name("/past")
 
     def _draw_obstacles(self, state: SceneState) -> None:
         scene = self.server.scene
@@ -409,16 +419,17 @@ class ViserScene:
     def _start_run_layer(self, record: dict) -> None:
         """A run started: its path, a fresh trail, the target marker."""
         scene = self.server.scene
-        scene.remove_by_name("/run/trail")
+        scene.remove_by_name("/run")
         scene.remove_by_name("/past")
-        self._trail_chunks = 0
-        scene.add_line_segments(
-            "/run/path",
-            geometry.polyline_segments(record["waypoints"], LINE_Z_MM * 0.5),
-            colors=(150, 180, 230),
-            thickness=6.0,
-            thickness_units="screen",
-        )
+        if [list(p) for p in self.model.snapshot().waypoints] != record["waypoints"]:
+            # A path other than the one drawn (a REST run): show what it tracks.
+            scene.add_line_segments(
+                "/run/path",
+                geometry.polyline_segments(record["waypoints"], LINE_Z_MM * 0.5),
+                colors=RUN_PATH_COLOR,
+                thickness=3.0,
+                thickness_units="screen",
+            )
         d_t = record["params"]["d_t_mm"]
         scene.add_frame("/run/target", show_axes=False)
         scene.add_icosphere(
@@ -793,7 +804,7 @@ class ViserScene:
                 self._tune_job = event.job_id
             if event.job_id != self._tune_job:
                 return
-            active = job["status"] in ("queued", "running")
+            active = job["status"] in TUNE_ACTIVE_STATUSES
             self.tune_progress.value = 100.0 * min(1.0, job["progress"] or 0.0)
             self.tune_button.disabled = active
             self.cancel_tune_button.disabled = not active
@@ -827,12 +838,16 @@ class ViserScene:
     # The publisher --------------------------------------------------------------------------
 
     def _publish(self) -> None:
-        """Move the robot and the trail at most once per frame; plots and text at PLOT_HZ."""
-        next_plot = 0.0
+        """Move the robot at most once per frame, extend the trail at TRAIL_HZ (a redrawn line
+        is a new node for the client, dearer than a move), plots and text at PLOT_HZ."""
+        next_trail = next_plot = 0.0
         while not self._stop.wait(self._frame_s):
             try:
                 now = time.monotonic()
                 self._publish_frame()
+                if now >= next_trail:
+                    next_trail = now + 1.0 / TRAIL_HZ
+                    self._publish_trail()
                 if now >= next_plot:
                     next_plot = now + 1.0 / PLOT_HZ
                     self._publish_plots()
@@ -847,20 +862,29 @@ class ViserScene:
             playback = self.model.playback
             restarted, record = playback.restarted, playback.record
             pose = playback.pose if playback.pose_dirty else None
-            chunks = playback.trail.take_dirty() if pose is not None else []
             playback.restarted = playback.pose_dirty = False
         if restarted and record is not None:
             self._start_run_layer(record)
+            self._target_index = None
         if pose is None:
             return
-        waypoints = record["waypoints"]
-        target = waypoints[min(pose.waypoint_index, len(waypoints) - 1)]
         with self.server.atomic():
             self._place_robot(pose.x_mm, pose.y_mm, pose.theta_rad)
-            target_node = self.server.scene.get_handle_by_name("/run/target")
-            if target_node is not None:
-                target_node.position = to_scene(target)
-            self._draw_trail_chunks(chunks)
+            if pose.waypoint_index != self._target_index:
+                self._target_index = pose.waypoint_index
+                waypoints = record["waypoints"]
+                target_node = self.server.scene.get_handle_by_name("/run/target")
+                if target_node is not None:
+                    target_node.position = to_scene(
+                        waypoints[min(pose.waypoint_index, len(waypoints) - 1)]
+                    )
+
+    def _publish_trail(self) -> None:
+        with self.model.lock:
+            chunks = self.model.playback.trail.take_dirty()
+        if chunks:
+            with self.server.atomic():
+                self._draw_trail_chunks(chunks)
 
     def _publish_plots(self) -> None:
         with self.model.lock:
@@ -876,7 +900,7 @@ class ViserScene:
         self.velocity_plot.data = _plot_data(*velocity)
         status = record["status"]
         if status_changed:
-            active = status in ("queued", "running", "paused")
+            active = status in ACTIVE_STATUSES
             self.pause_button.disabled = self.stop_button.disabled = not active
             self.pause_button.label = "Resume" if status == "paused" else "Pause"
             if status in FINAL_STATUSES and record.get("log_rows") is not None:
