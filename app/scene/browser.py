@@ -174,9 +174,11 @@ def take_screenshots(out_dir: Path) -> list[Path]:
         page.get_by_role("tab", name="Run", exact=True).click()
         page.get_by_role("button", name="Run", exact=True).click()
         wait_until(
-            lambda: (r := http.get("api/runs", params={"limit": 1}).json()["runs"])
-            and r[0]["status"] == "running"
-            and r[0]["progress"] > 0.55,
+            lambda: (
+                (r := http.get("api/runs", params={"limit": 1}).json()["runs"])
+                and r[0]["status"] == "running"
+                and r[0]["progress"] > 0.55
+            ),
             "the So run to pass half way",
         )
         paths = [out_dir / "so-run.png"]
