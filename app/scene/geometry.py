@@ -130,12 +130,46 @@ def clamp_to_bounds(p: Sequence[float], bounds: Sequence[float]) -> tuple[float,
     return float(min(max(p[0], xmin), xmax)), float(min(max(p[1], ymin), ymax))
 
 
-def polyline_segments(points_mm, z_mm: float = 0.0, closed: bool = False) -> np.ndarray:
-    """(m, 2, 3) scene segments [m] joining consecutive points [mm] (and last to first)."""
-    points = to_scene(np.asarray(points_mm, dtype=np.float64).reshape(-1, 2), z_mm)
+def ribbon_mesh(
+    points_mm, width_mm: float, z_mm: float = 0.0, closed: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """`bands_mesh` of the segments joining consecutive points [mm] (and last to first)."""
+    points = np.asarray(points_mm, dtype=np.float64).reshape(-1, 2)
     if closed and len(points) > 2:
         points = np.vstack([points, points[:1]])
-    return np.stack([points[:-1], points[1:]], axis=1)
+    return bands_mesh(np.stack([points[:-1], points[1:]], axis=1), width_mm, z_mm)
+
+
+def bands_mesh(segments_mm, width_mm: float, z_mm: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (4m, 3) [m], faces (2m, 3)): a flat band width_mm wide along each of the m
+    (m, 2, 2) segments [mm] with length, at height z_mm; each runs half a width past its ends,
+    so that the corners of a polyline close.
+
+    Lines drawn as meshes: under software WebGL a fat line costs per segment on every frame."""
+    segments = np.asarray(segments_mm, dtype=np.float64).reshape(-1, 2, 2)
+    a, b = segments[:, 0], segments[:, 1]
+    direction = b - a
+    length = np.hypot(*direction.T)[:, None]
+    keep = length[:, 0] > 0
+    a, b = a[keep], b[keep]
+    along = direction[keep] / length[keep] * (width_mm / 2)
+    across = np.column_stack([-along[:, 1], along[:, 0]])
+    corners = np.stack(
+        [a - along - across, b + along - across, b + along + across, a - along + across], axis=1
+    )
+    base = 4 * np.arange(len(corners))[:, None]
+    faces = np.concatenate([base + [0, 1, 2], base + [0, 2, 3]])
+    return to_scene(corners.reshape(-1, 2), z_mm), faces.astype(np.int32)
+
+
+def grid_segments(bounds: Sequence[float], step_mm: float) -> np.ndarray:
+    """(m, 2, 2) segments [mm] of the lines x, y = k · step_mm across the platform."""
+    xmin, ymin, xmax, ymax = bounds
+    xs = np.arange(math.ceil(xmin / step_mm), math.floor(xmax / step_mm) + 1) * step_mm
+    ys = np.arange(math.ceil(ymin / step_mm), math.floor(ymax / step_mm) + 1) * step_mm
+    vertical = [((x, ymin), (x, ymax)) for x in xs]
+    horizontal = [((xmin, y), (xmax, y)) for y in ys]
+    return np.array(vertical + horizontal, dtype=np.float64).reshape(-1, 2, 2)
 
 
 def circle_points(center_mm: Sequence[float], radius_mm: float, count: int = 48) -> np.ndarray:

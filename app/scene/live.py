@@ -12,11 +12,12 @@ import numpy as np
 
 from app.runs import Pose, RunEvent
 
-# Trail points closer than this to the previous one are dropped [mm].
-TRAIL_SPACING_MM = 1.0
-# The trail is drawn as line nodes of at most this many points, so that a frame re-sends only
-# the newest chunk.
-TRAIL_CHUNK_POINTS = 256
+# Trail points closer than this to the previous one are dropped [mm] (the dots drawn are
+# larger, so the trail looks continuous).
+TRAIL_SPACING_MM = 1.5
+# The trail is drawn as nodes of at most this many points, so that an update re-sends only the
+# newest chunk.
+TRAIL_CHUNK_POINTS = 64
 # Plot series keep at most this many points; beyond it every other point is dropped.
 MAX_PLOT_POINTS = 1200
 

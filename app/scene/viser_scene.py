@@ -29,6 +29,7 @@ from app.errors import Conflict, NotFound, QueueFull
 from app.runs import ACTIVE_STATUSES, FINAL_STATUSES, MAX_SPEED, MIN_SPEED, RunEvent, RunManager
 from app.scene import geometry
 from app.scene.geometry import OBSTACLE_HEIGHT_MM, to_scene
+from app.scene.live import Trail
 from app.scene.model import EDIT, MODE, MODES, OBSTACLES, PATH, SceneModel, SceneState
 from app.tuning_jobs import ACTIVE_STATUSES as TUNE_ACTIVE_STATUSES
 from app.tuning_jobs import TuneEvent, TuneManager
@@ -78,6 +79,9 @@ GOAL_COLOR = (220, 40, 60)
 BODY_RADIUS_MM = 35.0
 WAYPOINT_RADIUS_MM = 8.0
 LINE_Z_MM = 1.0
+CELL_MM = 50.0
+SECTION_MM = 250.0
+TRAIL_DOT_MM = 3.5
 
 
 @contextlib.contextmanager
@@ -189,36 +193,29 @@ class ViserScene:
         scene = self.server.scene
         scene.set_up_direction("+z")
         scene.world_axes.visible = False
-        # Shadows cost more than a frame's budget under software WebGL, and a top view
-        # needs none.
+        # Shadows and image-based lighting cost much of a frame under software WebGL, and a
+        # view of a flat platform from above needs neither.
         scene.configure_default_lights(cast_shadow=False)
+        scene.configure_environment_map(None)
         self._robot_nodes()
 
     def _draw_platform(self, state: SceneState) -> None:
         xmin, ymin, xmax, ymax = state.bounds
-        w, h = xmax - xmin, ymax - ymin
-        self.server.scene.add_grid(
-            "/platform",
-            width=w / geometry.MM_PER_M,
-            height=h / geometry.MM_PER_M,
-            plane="xy",
-            cell_size=0.05,
-            section_size=0.25,
-            cell_color=(215, 215, 215),
-            section_color=(150, 150, 150),
-            plane_color=(250, 250, 246),
-            plane_opacity=1.0,
-            shadow_opacity=0.0,
-            position=to_scene([(xmin + xmax) / 2, (ymin + ymax) / 2], -0.5),
-        )
+        h = ymax - ymin
         corners = [(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]
-        self.server.scene.add_line_segments(
-            "/platform_edge",
-            geometry.polyline_segments(corners, LINE_Z_MM, closed=True),
-            colors=(90, 90, 90),
-            thickness=2.0,
-            thickness_units="screen",
-        )
+        # No floor mesh: the page is white already, and shading a quad that fills the view
+        # would cost a large share of each frame under software WebGL.
+        self.server.scene.add_frame("/platform", show_axes=False)
+        for name, step, width, color in (
+            ("/platform/cells", CELL_MM, 0.8, (218, 218, 214)),
+            ("/platform/sections", SECTION_MM, 1.6, (160, 160, 160)),
+        ):
+            vertices, faces = geometry.bands_mesh(geometry.grid_segments(state.bounds, step), width)
+            self.server.scene.add_mesh_simple(
+                name, vertices, faces, color=color, cast_shadow=False, receive_shadow=False
+            )
+        corners = [(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]
+        self._band("/platform/edge", corners, 5.0, (90, 90, 90), closed=True, z_mm=0.2)
         for name, text, (x, y) in (
             ("/labels/origin", "0", (xmin, ymin)),
             ("/labels/x", f"x {xmax:g} mm", (xmax, ymin)),
@@ -250,13 +247,7 @@ class ViserScene:
         scene = self.server.scene
         points = np.array(state.waypoints, dtype=np.float64).reshape(-1, 2)
         if len(points) >= 2:
-            scene.add_line_segments(
-                "/path/segments",
-                geometry.polyline_segments(points, LINE_Z_MM),
-                colors=PATH_COLOR,
-                thickness=3.0,
-                thickness_units="screen",
-            )
+            self._band("/path/segments", points, 3.0, PATH_COLOR)
         else:
             scene.remove_by_name("/path/segments")
         if len(points):
@@ -329,19 +320,25 @@ class ViserScene:
                 cast_shadow=False,
                 receive_shadow=False,
             )
-            rings = [
-                geometry.polyline_segments(r, LINE_Z_MM, closed=True)
-                for r in geometry.rings_of(margin)
-            ]
-            scene.add_line_segments(
-                "/margin/outline",
-                np.concatenate(rings),
-                colors=MARGIN_COLOR,
-                thickness=1.0,
-                thickness_units="screen",
-            )
+
         else:
             scene.remove_by_name("/margin")
+
+    def _band(
+        self, name: str, points_mm, width_mm: float, color, closed: bool = False, z_mm=LINE_Z_MM
+    ) -> None:
+        """A polyline drawn as a flat band (`geometry.ribbon_mesh`), cheap to render."""
+        vertices, faces = geometry.ribbon_mesh(points_mm, width_mm, z_mm, closed)
+        self.server.scene.add_mesh_simple(
+            name,
+            vertices,
+            faces,
+            color=color,
+            side="double",
+            material="toon3",
+            cast_shadow=False,
+            receive_shadow=False,
+        )
 
     def _color_obstacles(self, state: SceneState) -> None:
         for i in range(len(state.obstacle_map.obstacles)):
@@ -363,13 +360,7 @@ class ViserScene:
         else:
             scene.remove_by_name("/edit/pending")
         if len(pending) >= 2:
-            scene.add_line_segments(
-                "/edit/pending_lines",
-                geometry.polyline_segments(pending, LINE_Z_MM),
-                colors=PENDING_COLOR,
-                thickness=2.0,
-                thickness_units="screen",
-            )
+            self._band("/edit/pending_lines", pending, 2.5, PENDING_COLOR, z_mm=1.5)
         else:
             scene.remove_by_name("/edit/pending_lines")
         for name, point, color in (
@@ -423,36 +414,32 @@ class ViserScene:
         scene.remove_by_name("/past")
         if [list(p) for p in self.model.snapshot().waypoints] != record["waypoints"]:
             # A path other than the one drawn (a REST run): show what it tracks.
-            scene.add_line_segments(
-                "/run/path",
-                geometry.polyline_segments(record["waypoints"], LINE_Z_MM * 0.5),
-                colors=RUN_PATH_COLOR,
-                thickness=3.0,
-                thickness_units="screen",
-            )
+            self._band("/run/path", record["waypoints"], 3.0, RUN_PATH_COLOR, z_mm=0.5)
         d_t = record["params"]["d_t_mm"]
         scene.add_frame("/run/target", show_axes=False)
         scene.add_icosphere(
             "/run/target/marker", radius=0.006, color=TARGET_COLOR, position=(0, 0, 0.006)
         )
-        scene.add_line_segments(
+        self._band(
             "/run/target/d_t",
-            geometry.polyline_segments(geometry.circle_points((0, 0), d_t), LINE_Z_MM, True),
-            colors=TARGET_COLOR,
-            thickness=2.0,
-            thickness_units="screen",
+            geometry.circle_points((0, 0), d_t),
+            2.5,
+            TARGET_COLOR,
+            closed=True,
+            z_mm=1.5,
         )
 
     def _draw_trail_chunks(self, chunks: list[tuple[int, np.ndarray]]) -> None:
+        """Trail chunks as point clouds: under software WebGL a fat line costs per segment on
+        every frame, a point cloud next to nothing once drawn; only the newest chunk is
+        re-sent."""
         for index, points in chunks:
-            if len(points) < 2:
-                continue
-            self.server.scene.add_line_segments(
+            self.server.scene.add_point_cloud(
                 f"/run/trail/{index}",
-                geometry.polyline_segments(points, LINE_Z_MM * 1.5),
+                to_scene(points, LINE_Z_MM * 1.5),
                 colors=TRAIL_COLOR,
-                thickness=2.5,
-                thickness_units="screen",
+                point_size=TRAIL_DOT_MM / geometry.MM_PER_M,
+                point_shape="circle",
             )
 
     # The panel ------------------------------------------------------------------------------
@@ -749,14 +736,14 @@ class ViserScene:
         run_id = self._run_labels.get(self.runs_choice.value)
         if run_id is None:
             raise NotFound("choose a past run first (Refresh lists them)")
-        result = self.runs.result(run_id)
-        xy = result.trace[:: max(1, len(result.trace) // 4000), 1:3]
-        self.server.scene.add_line_segments(
+        trail = Trail()
+        trail.extend(self.runs.result(run_id).trace[:, 1:3])
+        self.server.scene.add_point_cloud(
             "/past/trail",
-            geometry.polyline_segments(xy, LINE_Z_MM * 1.2),
+            to_scene(trail.points(), LINE_Z_MM * 1.2),
             colors=PAST_TRAIL_COLOR,
-            thickness=2.5,
-            thickness_units="screen",
+            point_size=TRAIL_DOT_MM / geometry.MM_PER_M,
+            point_shape="circle",
         )
         self._shown_run = run_id
         self.download.visible = True

@@ -100,6 +100,18 @@ def test_prism_mesh_covers_the_footprint():
     assert vertices[:, 2].min() == 0.0
 
 
+def test_ribbon_mesh_bands_each_segment():
+    vertices, faces = geometry.ribbon_mesh([(0, 0), (100, 0), (100, 50), (100, 50)], 4.0, z_mm=2)
+    assert faces.shape == (4, 3) and vertices.shape == (8, 3)  # the repeated point adds none
+    assert np.allclose(vertices[:, 2], 0.002)
+    band = shapely.union_all([shapely.Polygon(vertices[f][:, :2] * 1000) for f in faces])
+    assert band.area == pytest.approx(104 * 4 + 54 * 4 - 4 * 4, rel=1e-6)
+    assert band.contains(shapely.LineString([(0, 0), (100, 0), (100, 50)]))
+    closed, _ = geometry.ribbon_mesh([(0, 0), (100, 0), (100, 50)], 4.0, closed=True)
+    assert len(closed) == 12
+    assert geometry.ribbon_mesh([(5, 5)], 4.0)[1].shape == (0, 3)
+
+
 def test_scene_units_convert_mm_to_metres_and_back():
     assert np.allclose(geometry.to_scene([(1000, 250)], 50), [(1.0, 0.25, 0.05)])
     assert np.allclose(geometry.to_mm((0.3, 0.4, 0.0)), (300, 400, 0))
