@@ -126,6 +126,7 @@ class ViserScene:
         self._requested_port = port
         self._frame_s = 1.0 / min(publish_hz, 60.0)
         self._stop = threading.Event()
+        self._wake = threading.Event()  # a pose or status of the followed run has arrived
         self._publisher: threading.Thread | None = None
         self._tune_lock = threading.Lock()
         self._tune_job: str | None = None  # the tuning job the Tune tab shows
@@ -175,6 +176,7 @@ class ViserScene:
         self.runs.unsubscribe(self._on_run_event)
         self.tuner.unsubscribe(self._on_tune_event)
         self._stop.set()
+        self._wake.set()
         if self._publisher is not None:
             self._publisher.join()
         if self.server is not None:
@@ -727,8 +729,10 @@ class ViserScene:
         )
 
     def _on_run_event(self, event: RunEvent) -> None:
-        """RunManager events (its delivery thread): the followed run's go to the model."""
-        self.model.on_run_event(event)
+        """RunManager events (its delivery thread): the followed run's go to the model and wake
+        the publisher."""
+        if self.model.on_run_event(event):
+            self._wake.set()
         if event.kind in ("finished", "deleted", "started"):
             self._runs_dirty.set()
 
@@ -825,12 +829,17 @@ class ViserScene:
     # The publisher --------------------------------------------------------------------------
 
     def _publish(self) -> None:
-        """Move the robot at most once per frame, extend the trail at TRAIL_HZ (a redrawn line
-        is a new node for the client, dearer than a move), plots and text at PLOT_HZ."""
-        next_trail = next_plot = 0.0
-        while not self._stop.wait(self._frame_s):
+        """Move the robot as soon as a pose arrives, but at most once per frame; extend the trail
+        at TRAIL_HZ (a redrawn node costs the client more than a move), plots and text at
+        PLOT_HZ."""
+        last = next_trail = next_plot = 0.0
+        while not self._stop.is_set():
+            self._wake.wait(1.0 / PLOT_HZ)
+            self._wake.clear()
+            if self._stop.wait(max(0.0, last + self._frame_s - time.monotonic())):
+                break
             try:
-                now = time.monotonic()
+                last = now = time.monotonic()
                 self._publish_frame()
                 if now >= next_trail:
                     next_trail = now + 1.0 / TRAIL_HZ
