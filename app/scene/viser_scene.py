@@ -1,10 +1,12 @@
 """Everything viser: the 3D scene, the control panel, pointer callbacks and the pose publisher.
 
-`ViserScene(model, runs)` starts a `viser.ViserServer` on 127.0.0.1 (browsers reach it only
-through the FastAPI relay, `app.scene.relay`), draws the `SceneModel` and redraws the parts that
-change, turns clicks and drags into model edits, and follows the realtime runs of the
-`RunManager`: a publisher thread moves the robot at most `publish_hz` times a second inside
-`server.atomic()` and refreshes plots and metrics at `PLOT_HZ`. Every GUI handle is global, so
+`ViserScene(model, runs, tuner)` starts a `viser.ViserServer` on 127.0.0.1 (browsers reach it
+only through the FastAPI relay, `app.scene.relay`), draws the `SceneModel` and redraws the parts
+that change, turns clicks and drags into model edits, follows the realtime runs of the
+`RunManager` and the jobs of the `TuneManager`: a publisher thread moves the robot at most
+`publish_hz` times a second inside `server.atomic()` and refreshes plots and metrics at
+`PLOT_HZ`. The scene is drawn to stay cheap under software WebGL (polylines as flat meshes, the
+trail as point clouds, no shadows, no floor quad). Every GUI handle is global, so
 all open tabs show and edit the same state. The scene is in metres; positions are converted
 from the model's mm only here, through `geometry.to_scene` / `geometry.to_mm`.
 """
@@ -12,6 +14,7 @@ from the model's mm only here, through `geometry.to_scene` / `geometry.to_mm`.
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
 import logging
 import math
@@ -104,12 +107,19 @@ def _plot_data(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return (np.repeat(x, 2), np.repeat(y, 2)) if len(x) == 1 else (x, y)
 
 
+@functools.cache
+def _waypoint_disc() -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, faces) of the 5 mm high disc that marks a waypoint (one mesh, batched)."""
+    return geometry.prism_mesh(shapely.Point(0, 0).buffer(WAYPOINT_RADIUS_MM, quad_segs=4), 5.0)
+
+
 def _fmt(value: float | None, unit: str, digits: int = 2) -> str:
     return "–" if value is None else f"{value:.{digits}f} {unit}"
 
 
 class ViserScene:
-    """The viser server, its scene and panel, bound to a SceneModel and a RunManager."""
+    """The viser server, its scene and panel, bound to a SceneModel, a RunManager and a
+    TuneManager."""
 
     def __init__(
         self,
@@ -172,7 +182,7 @@ class ViserScene:
         self._publisher.start()
 
     def stop(self) -> None:
-        """Stop following runs, end the publisher and any tuning, stop viser."""
+        """Stop following runs and tuning jobs, end the publisher, stop viser."""
         self.runs.unsubscribe(self._on_run_event)
         self.tuner.unsubscribe(self._on_tune_event)
         self._stop.set()
@@ -216,7 +226,6 @@ class ViserScene:
             self.server.scene.add_mesh_simple(
                 name, vertices, faces, color=color, cast_shadow=False, receive_shadow=False
             )
-        corners = [(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]
         self._band("/platform/edge", corners, 5.0, (90, 90, 90), closed=True, z_mm=0.2)
         for name, text, (x, y) in (
             ("/labels/origin", "0", (xmin, ymin)),
@@ -255,13 +264,9 @@ class ViserScene:
         if len(points):
             colors = np.tile(np.array(WAYPOINT_COLOR, dtype=np.uint8), (len(points), 1))
             colors[0] = FIRST_WAYPOINT_COLOR
-            vertices, faces = geometry.prism_mesh(
-                shapely.Point(0, 0).buffer(WAYPOINT_RADIUS_MM, quad_segs=4), 5.0
-            )
             handles = scene.add_batched_meshes_simple(
                 "/path/waypoints",
-                vertices,
-                faces,
+                *_waypoint_disc(),
                 batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (len(points), 1)),
                 batched_positions=to_scene(points),
                 batched_colors=colors,
@@ -322,7 +327,6 @@ class ViserScene:
                 cast_shadow=False,
                 receive_shadow=False,
             )
-
         else:
             scene.remove_by_name("/margin")
 
@@ -703,22 +707,20 @@ class ViserScene:
             source="gui",
         )
 
-    def _followed_id(self) -> str:
+    def _followed(self) -> tuple[str, str]:
+        """(id, status) of the run being played, or Conflict."""
         with self.model.lock:
             run_id, status = self.model.playback.run_id, self.model.playback.status
         if run_id is None or status in FINAL_STATUSES:
             raise Conflict("no run is playing")
-        return run_id
+        return run_id, status
 
     def _on_pause(self, event) -> None:
-        run_id = self._followed_id()
-        if self.model.playback.status == "paused":
-            self.runs.resume(run_id)
-        else:
-            self.runs.pause(run_id)
+        run_id, status = self._followed()
+        (self.runs.resume if status == "paused" else self.runs.pause)(run_id)
 
     def _on_stop(self, event) -> None:
-        self.runs.cancel(self._followed_id())
+        self.runs.cancel(self._followed()[0])
 
     def _download(self, event, fmt: str) -> None:
         if self._shown_run is None:
