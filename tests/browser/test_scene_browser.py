@@ -109,3 +109,25 @@ def test_two_tabs_share_the_scene_and_a_rest_run_plays_in_both(page, chromium, b
         http.post(f"api/runs/{created['id']}/cancel")
     finally:
         other.close()
+
+
+def test_obstacle_from_two_corners_select_delete_and_a_waypoint_upload(page, http, tmp_path):
+    page.get_by_role("button", name="Obstacles", exact=True).click()
+    click_ground(page, (250, 700))
+    page.wait_for_timeout(100)
+    click_ground(page, (450, 850))
+    box = wait_until(lambda: http.get("api/scene").json()["obstacles"], "the box")
+    assert len(box) == 1
+    corners = shapely.Polygon(box[0]["polygon"])
+    assert shapely.Polygon([(250, 700), (450, 700), (450, 850), (250, 850)]).equals_exact(
+        shapely.orient_polygons(corners), tolerance=5.0
+    )
+    page.mouse.click(*screen_point(page, (350, 775), z_mm=60.0))  # its top: select it
+    page.wait_for_timeout(300)
+    page.get_by_role("button", name="Delete", exact=True).click()
+    wait_until(lambda: http.get("api/scene").json()["obstacles"] == [], "the deletion")
+    page.get_by_role("button", name="Waypoints", exact=True).click()
+    upload = tmp_path / "path.csv"
+    upload.write_text("x_mm,y_mm\n200,200\n500,250\n700,600\n", encoding="utf-8")
+    page.locator("input[type=file]").set_input_files(upload)
+    wait_until(lambda: waypoints(http) == [[200, 200], [500, 250], [700, 600]], "the upload")
