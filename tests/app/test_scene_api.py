@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
-import viser
+import socket
 
+import pytest
+import viser
+from fastapi.testclient import TestClient
+
+from app.main import create_app
 from hilare_core.presets import get_preset
 
 SCENE = {
@@ -100,3 +105,13 @@ def test_loading_a_preset_in_the_browser_model_shows_in_get(client):
     preset = get_preset("prm")
     assert scene["waypoints"] == preset.waypoints.tolist()
     assert scene["obstacles"] == preset.map["obstacles"]
+
+
+def test_a_busy_viser_port_fails_the_startup(settings):
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        app = create_app(settings.model_copy(update={"viser_port": port}))
+        with pytest.raises(RuntimeError, match=f"127.0.0.1:{port}"), TestClient(app):
+            pass
