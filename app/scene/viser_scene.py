@@ -146,6 +146,8 @@ class ViserScene:
         self._run_labels: dict[str, str] = {}
         self._obstacle_nodes = 0
         self._target_index: int | None = None
+        self._start_drawn: tuple | None = None  # the start pose the arrow shows
+        self._run_layer_drawn = False  # a run's trail or a past trail is in the scene
         self.server: viser.ViserServer | None = None
 
     # Lifecycle ------------------------------------------------------------------------------
@@ -278,23 +280,28 @@ class ViserScene:
         else:
             scene.remove_by_name("/path/waypoints")
         pose = state.shown_start_pose()
-        if pose is None:
-            scene.remove_by_name("/path/start")
-        else:
-            x, y, theta = pose
-            tip = (x + 60 * math.cos(theta), y + 60 * math.sin(theta))
-            scene.add_arrows(
-                "/path/start",
-                to_scene([[(x, y), tip]], 8.0),
-                colors=START_COLOR,
-                shaft_radius=0.003,
-                head_radius=0.009,
-                head_length=0.018,
-            )
-            if self.model.playback.status not in ACTIVE_STATUSES:
-                self._place_robot(x, y, theta)
-        if self.model.playback.status not in ACTIVE_STATUSES:
+        idle = self.model.playback.status not in ACTIVE_STATUSES
+        moved = pose != self._start_drawn
+        if moved:  # most edits leave the start: spare the client a redraw
+            self._start_drawn = pose
+            if pose is None:
+                scene.remove_by_name("/path/start")
+            else:
+                x, y, theta = pose
+                tip = (x + 60 * math.cos(theta), y + 60 * math.sin(theta))
+                scene.add_arrows(
+                    "/path/start",
+                    to_scene([[(x, y), tip]], 8.0),
+                    colors=START_COLOR,
+                    shaft_radius=0.003,
+                    head_radius=0.009,
+                    head_length=0.018,
+                )
+        if idle and pose is not None and (moved or self._run_layer_drawn):
+            self._place_robot(*pose)  # back to the start, ready for the next run
+        if idle and self._run_layer_drawn:
             # The trail of a run on another path would only confuse: an edit clears it.
+            self._run_layer_drawn = False
             scene.remove_by_name("/run")
             scene.remove_by_name("/past")
 
@@ -418,6 +425,7 @@ class ViserScene:
         scene = self.server.scene
         scene.remove_by_name("/run")
         scene.remove_by_name("/past")
+        self._run_layer_drawn = True
         if [list(p) for p in self.model.snapshot().waypoints] != record["waypoints"]:
             # A path other than the one drawn (a REST run): show what it tracks.
             self._band("/run/path", record["waypoints"], 3.0, RUN_PATH_COLOR, z_mm=0.5)
@@ -751,6 +759,7 @@ class ViserScene:
             point_size=TRAIL_DOT_MM / geometry.MM_PER_M,
             point_shape="circle",
         )
+        self._run_layer_drawn = True
         self._shown_run = run_id
         self.download.visible = True
         self.metrics.content = self._final_text(self.runs.get(run_id))
