@@ -34,7 +34,6 @@ SUMMARY_FIELDS = (
     "steps_right",
     "steps_left",
 )
-SUMMARY_INDEX = {name: i for i, name in enumerate(SUMMARY_FIELDS)}
 
 
 @njit(cache=True)
@@ -59,19 +58,15 @@ def path_length_mm(waypoints: np.ndarray) -> float:
 
 
 def metrics_dict(summary: np.ndarray, arrivals_s: np.ndarray, waypoints: np.ndarray) -> dict:
-    """The run metrics under their JSON keys, from one kernel summary row and its arrivals."""
-    value = {name: float(summary[i]) for name, i in SUMMARY_INDEX.items()}
-    return {
-        "avg_cross_track_error_mm": value["avg_cross_track_error_mm"],
-        "max_cross_track_error_mm": value["max_cross_track_error_mm"],
-        "avg_linear_velocity_error_mm_s": value["avg_linear_velocity_error_mm_s"],
-        "avg_command_velocity_error_mm_s": value["avg_command_velocity_error_mm_s"],
-        "duration_s": value["duration_s"],
-        "reached_goal": bool(value["reached_goal"]),
-        "n_waypoints": int(len(waypoints)),
-        "path_length_mm": path_length_mm(waypoints),
-        "distance_travelled_mm": value["distance_travelled_mm"],
-        "steps_right": int(value["steps_right"]),
-        "steps_left": int(value["steps_left"]),
-        "waypoint_arrival_s": [float(t) for t in arrivals_s[1:] if not math.isnan(t)],
-    }
+    """The run metrics under their JSON keys (METRIC_KEYS order), from one kernel summary row
+    and its arrival times."""
+    value = {name: float(summary[i]) for i, name in enumerate(SUMMARY_FIELDS)}
+    value.update(
+        reached_goal=bool(value["reached_goal"]),
+        n_waypoints=len(waypoints),
+        path_length_mm=path_length_mm(waypoints),
+        steps_right=int(value["steps_right"]),
+        steps_left=int(value["steps_left"]),
+        waypoint_arrival_s=[float(t) for t in arrivals_s[1:] if not math.isnan(t)],
+    )
+    return {key: value[key] for key in METRIC_KEYS}

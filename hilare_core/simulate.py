@@ -207,7 +207,7 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace):
             trace[i, 10] = k
             trace[i, 11] = cte
 
-    summary = np.zeros(_N_SUMMARY)
+    summary = np.zeros(_N_SUMMARY)  # in SUMMARY_FIELDS order
     if tick > 0:
         summary[0] = sum_cte / tick
         summary[3] = sum_cmd_err / tick
