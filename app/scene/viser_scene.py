@@ -446,10 +446,16 @@ class ViserScene:
     def _draw_trail_chunks(self, chunks: list[tuple[int, np.ndarray]]) -> None:
         """Trail chunks as point clouds: under software WebGL a fat line costs per segment on
         every frame, a point cloud next to nothing once drawn; only the newest chunk is
-        re-sent."""
+        re-sent, and in place (`handle.points`): re-adding the node makes the client compile
+        and link a new shader program, which costs SwiftShader frames."""
         for index, points in chunks:
+            name = f"/run/trail/{index}"
+            handle = self.server.scene.get_handle_by_name(name)
+            if isinstance(handle, viser.PointCloudHandle):
+                handle.points = to_scene(points, LINE_Z_MM * 1.5)
+                continue
             self.server.scene.add_point_cloud(
-                f"/run/trail/{index}",
+                name,
                 to_scene(points, LINE_Z_MM * 1.5),
                 colors=TRAIL_COLOR,
                 point_size=TRAIL_DOT_MM / geometry.MM_PER_M,
