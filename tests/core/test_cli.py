@@ -6,39 +6,31 @@ import sys
 
 import pytest
 
-from hilare_core.cli import run
 from hilare_core.controller import ControllerParams
 from hilare_core.presets import get_preset
 from hilare_core.robot import RobotSpec
 from hilare_core.simulate import simulate
 
 
-def _run(capsys, *argv):
-    code = run(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_simulate_json_prints_exactly_the_metrics(capsys):
-    code, out, err = _run(capsys, "simulate", "--preset", "rectangle", "--json")
+def test_simulate_json_prints_exactly_the_metrics(cli):
+    code, out, err = cli("simulate", "--preset", "rectangle", "--json")
     assert code == 0 and err == ""
     preset = get_preset("rectangle")
     assert json.loads(out) == simulate(preset.waypoints, start_pose=preset.start_pose).metrics
     assert out.count("\n") == 1
 
 
-def test_simulate_summary_is_readable(capsys):
-    code, out, _ = _run(capsys, "simulate", "--preset", "step")
+def test_simulate_summary_is_readable(cli):
+    code, out, _ = cli("simulate", "--preset", "step")
     assert code == 0 and "reached the goal" in out and "cross-track error" in out
 
 
-def test_set_start_and_window_change_the_run(capsys, tmp_path):
+def test_set_start_and_window_change_thecli(cli, tmp_path):
     waypoints = tmp_path / "w.csv"
     waypoints.write_text("x_mm,y_mm\n0,0\n400,0\n400,300\n")
     argv = ["simulate", "--waypoints", str(waypoints), "--json"]
-    _, base, _ = _run(capsys, *argv)
-    _, changed, _ = _run(
-        capsys,
+    _, base, _ = cli(*argv)
+    _, changed, _ = cli(
         *argv,
         "--set",
         "v_max_mm_s=60",
@@ -61,10 +53,10 @@ def test_set_start_and_window_change_the_run(capsys, tmp_path):
     assert json.loads(changed) == expected != json.loads(base)
 
 
-def test_params_file_accepts_a_front_point(capsys, tmp_path):
+def test_params_file_accepts_a_front_point(cli, tmp_path):
     params = tmp_path / "p.json"
     params.write_text(json.dumps({"params": {"k1": 1.5, "omega_max_rad_s": 0.5}}))
-    _, out, _ = _run(capsys, "simulate", "--preset", "step", "--params", str(params), "--json")
+    _, out, _ = cli("simulate", "--preset", "step", "--params", str(params), "--json")
     preset = get_preset("step")
     expected = simulate(
         preset.waypoints,
@@ -74,10 +66,9 @@ def test_params_file_accepts_a_front_point(capsys, tmp_path):
     assert json.loads(out) == expected
 
 
-def test_logs_are_written(capsys, tmp_path):
+def test_logs_are_written(cli, tmp_path):
     csv_path, json_path = tmp_path / "run.csv", tmp_path / "run.json"
-    code, _, _ = _run(
-        capsys,
+    code, _, _ = cli(
         "simulate",
         "--preset",
         "rectangle",
@@ -109,24 +100,24 @@ def test_logs_are_written(capsys, tmp_path):
         (["bogus"], "invalid choice"),
     ],
 )
-def test_bad_input_exits_2_with_one_line(capsys, argv, words):
-    code, out, err = _run(capsys, *argv)
+def test_bad_input_exits_2_with_one_line(cli, argv, words):
+    code, out, err = cli(*argv)
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and words in err
 
 
-def test_presets_list_and_show_in_the_waypoint_file_format(capsys, tmp_path):
-    code, out, _ = _run(capsys, "presets")
+def test_presets_list_and_show_in_the_waypoint_file_format(cli, tmp_path):
+    code, out, _ = cli("presets")
     assert code == 0 and all(name in out for name in ("step", "rectangle", "so"))
-    code, out, _ = _run(capsys, "presets", "so", "--json")
+    code, out, _ = cli("presets", "so", "--json")
     doc = json.loads(out)
     preset = get_preset("so")
     assert doc["waypoints"] == preset.waypoints.tolist()
     assert doc["start_pose"] == list(preset.start_pose)
     path = tmp_path / "so.json"
     path.write_text(out)
-    _, via_file, _ = _run(capsys, "simulate", "--waypoints", str(path), "--json")
-    _, via_preset, _ = _run(capsys, "simulate", "--preset", "so", "--json")
+    _, via_file, _ = cli("simulate", "--waypoints", str(path), "--json")
+    _, via_preset, _ = cli("simulate", "--preset", "so", "--json")
     assert json.loads(via_file) == json.loads(via_preset)
 
 

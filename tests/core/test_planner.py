@@ -12,7 +12,6 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hilare_core.cli import run
 from hilare_core.errors import InputError
 from hilare_core.maps import EPUCK_RADIUS_MM, CircleObstacle, ObstacleMap, load_map, parse_map
 from hilare_core.metrics import path_length_mm
@@ -578,12 +577,6 @@ def test_prm_preset_run_reaches_the_goal_without_touching_an_obstacle():
 # --- hilare plan ---------------------------------------------------------------------------
 
 
-def _run(capsys, *argv):
-    code = run(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 @pytest.fixture
 def map_file(tmp_path):
     path = tmp_path / "map.json"
@@ -591,9 +584,8 @@ def map_file(tmp_path):
     return path
 
 
-def test_plan_json_prints_exactly_the_plan_object(capsys, map_file):
-    code, out, err = _run(
-        capsys,
+def test_plan_json_prints_exactly_the_plan_object(cli, map_file):
+    code, out, err = cli(
         "plan",
         "--map",
         str(map_file),
@@ -619,10 +611,9 @@ def test_plan_json_prints_exactly_the_plan_object(capsys, map_file):
     assert document["roadmap_nodes"] == 702
 
 
-def test_plan_out_writes_a_waypoint_file_that_simulate_and_plan_read(capsys, map_file, tmp_path):
+def test_plan_out_writes_a_waypoint_file_that_simulate_and_plan_read(cli, map_file, tmp_path):
     out_file = tmp_path / "planned" / "waypoints.json"
-    code, out, _ = _run(
-        capsys,
+    code, out, _ = cli(
         "plan",
         "--map",
         str(map_file),
@@ -644,12 +635,12 @@ def test_plan_out_writes_a_waypoint_file_that_simulate_and_plan_read(capsys, map
     (x0, y0), (x1, y1) = waypoints[:2]
     assert start_pose == (200.0, 200.0, pytest.approx(math.atan2(y1 - y0, x1 - x0)))
     assert load_map(out_file) == _prm_map()
-    code, out, _ = _run(capsys, "simulate", "--waypoints", str(out_file), "--json")
+    code, out, _ = cli("simulate", "--waypoints", str(out_file), "--json")
     assert code == 0 and json.loads(out)["reached_goal"]
 
 
-def test_presets_prm_json_prints_waypoints_start_pose_and_map(capsys):
-    code, out, _ = _run(capsys, "presets", "prm", "--json")
+def test_presets_prm_json_prints_waypoints_start_pose_and_map(cli):
+    code, out, _ = cli("presets", "prm", "--json")
     document = json.loads(out)
     preset = get_preset("prm")
     assert code == 0
@@ -678,17 +669,15 @@ def test_presets_prm_json_prints_waypoints_start_pose_and_map(capsys):
         (["--start", "200", "200"], "--goal"),
     ],
 )
-def test_plan_bad_input_exits_2_with_one_line(capsys, map_file, argv, words):
-    code, out, err = _run(capsys, "plan", "--map", str(map_file), *argv)
+def test_plan_bad_input_exits_2_with_one_line(cli, map_file, argv, words):
+    code, out, err = cli("plan", "--map", str(map_file), *argv)
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and err.startswith("error: ") and words in err
 
 
-def test_plan_bad_map_file_exits_2_with_one_line(capsys, tmp_path):
+def test_plan_bad_map_file_exits_2_with_one_line(cli, tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"bounds": [0, 0, 100, 100], "obstacles": [{"circle": [5, 5]}]}))
     for path, words in ((bad, "obstacles[0].circle"), (tmp_path / "none.json", "--map")):
-        code, out, err = _run(
-            capsys, "plan", "--map", str(path), "--start", "1", "1", "--goal", "2", "2"
-        )
+        code, out, err = cli("plan", "--map", str(path), "--start", "1", "1", "--goal", "2", "2")
         assert code == 2 and out == "" and err.count("\n") == 1 and words in err

@@ -15,7 +15,6 @@ from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 from pymoo.termination.max_eval import MaximumFunctionCallTermination
 
-from hilare_core.cli import run
 from hilare_core.controller import ControllerParams
 from hilare_core.errors import InputError
 from hilare_core.presets import get_preset
@@ -382,16 +381,9 @@ def test_the_papers_set_is_placed_against_the_front(step_result):
 # --- hilare tune -------------------------------------------------------------------------------
 
 
-def _run(capsys, *argv):
-    code = run(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_cli_pick_out_feeds_simulate_and_reproduces_the_objectives(capsys, tmp_path):
+def test_cli_pick_out_feeds_simulate_and_reproduces_the_objectives(cli, tmp_path):
     front_file, pick_file = tmp_path / "front.json", tmp_path / "params.json"
-    code, out, err = _run(
-        capsys,
+    code, out, err = cli(
         "tune",
         "--preset",
         "step",
@@ -416,31 +408,27 @@ def test_cli_pick_out_feeds_simulate_and_reproduces_the_objectives(capsys, tmp_p
     picked = json.loads(pick_file.read_text())
     assert picked == printed["picked"] and picked in document["front"]
 
-    code, out, _ = _run(
-        capsys, "simulate", "--preset", "step", "--params", str(pick_file), "--json"
-    )
+    code, out, _ = cli("simulate", "--preset", "step", "--params", str(pick_file), "--json")
     metrics = json.loads(out)
     assert code == 0
     assert {k: metrics[k] for k in picked["objectives"]} == picked["objectives"]
 
 
-def test_cli_text_output_lists_the_front_and_the_papers_set(capsys, tmp_path):
+def test_cli_text_output_lists_the_front_and_the_papers_set(cli, tmp_path):
     waypoints = tmp_path / "l.json"
     waypoints.write_text(json.dumps({"waypoints": L_PATH.tolist()}))
-    code, out, _ = _run(
-        capsys, "tune", "--waypoints", str(waypoints), "--evaluations", "24", "--particles", "12"
+    code, out, _ = cli(
+        "tune", "--waypoints", str(waypoints), "--evaluations", "24", "--particles", "12"
     )
     assert code == 0
     assert "mopso, seed 0: finished, 24 evaluations" in out
     assert "paper's set" in out and "picked #" in out
 
 
-def test_cli_plot_writes_a_png(capsys, tmp_path):
+def test_cli_plot_writes_a_png(cli, tmp_path):
     pytest.importorskip("matplotlib")
     png = tmp_path / "front.png"
-    code, _, _ = _run(
-        capsys, "tune", "--evaluations", "24", "--particles", "12", "--plot", str(png)
-    )
+    code, _, _ = cli("tune", "--evaluations", "24", "--particles", "12", "--plot", str(png))
     assert code == 0 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -461,7 +449,7 @@ def test_cli_plot_writes_a_png(capsys, tmp_path):
         ["--weights", "1", "1", "--target", "1", "1"],
     ],
 )
-def test_cli_bad_input_exits_2_with_one_stderr_line(capsys, argv):
-    code, out, err = _run(capsys, "tune", *argv)
+def test_cli_bad_input_exits_2_with_one_stderr_line(cli, argv):
+    code, out, err = cli("tune", *argv)
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and err.startswith("error: ")
