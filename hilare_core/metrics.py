@@ -52,6 +52,22 @@ def cross_track_error(
     return abs(ux * dy - uy * dx)
 
 
+def cross_track_errors(
+    xy_mm: np.ndarray, waypoints: np.ndarray, waypoint_index: np.ndarray
+) -> np.ndarray:
+    """Per point, `cross_track_error` to the line through waypoints k - 1 and k [mm].
+
+    Vector form for recorded trajectories: xy_mm (n, 2) [mm], waypoint_index (n,) with k >= 1.
+    """
+    start = waypoints[waypoint_index - 1]
+    along = waypoints[waypoint_index] - start
+    length = np.hypot(along[:, 0], along[:, 1])
+    offset = xy_mm - start
+    unit = along / np.where(length > 0, length, 1.0)[:, None]
+    across = np.abs(unit[:, 0] * offset[:, 1] - unit[:, 1] * offset[:, 0])
+    return np.where(length > 0, across, np.hypot(offset[:, 0], offset[:, 1]))
+
+
 def path_length_mm(waypoints: np.ndarray) -> float:
     """Length [mm] of the polyline through the waypoints."""
     return float(np.sum(np.hypot(*np.diff(waypoints, axis=0).T)))
