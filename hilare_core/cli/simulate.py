@@ -12,6 +12,8 @@ from hilare_core.cli.common import (
 )
 from hilare_core.controller import ControllerParams
 from hilare_core.logs import write_log_csv, write_log_json
+from hilare_core.maps import parse_map
+from hilare_core.mcap_log import write_log_mcap
 from hilare_core.paths import load_waypoints
 from hilare_core.presets import get_preset
 from hilare_core.robot import RobotSpec
@@ -41,14 +43,19 @@ def register(subparsers) -> None:
     )
     parser.add_argument("--log-csv", metavar="PATH", help="write the 1 ms log as CSV")
     parser.add_argument("--log-json", metavar="PATH", help="write the 1 ms log as JSON")
+    parser.add_argument(
+        "--log-mcap", metavar="PATH", help="write the run as MCAP (open it in Foxglove)"
+    )
     parser.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     parser.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    obstacle_map = None
     if args.preset:
         preset = get_preset(args.preset)
         waypoints, start_pose = preset.waypoints, preset.start_pose
+        obstacle_map = None if preset.map is None else parse_map(preset.map)
     else:
         waypoints, start_pose = load_waypoints(args.waypoints)
     if args.start:
@@ -67,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
         write_log_csv(result, args.log_csv)
     if args.log_json:
         write_log_json(result, args.log_json)
+    if args.log_mcap:
+        write_log_mcap(result, args.log_mcap, obstacle_map)
     if args.json:
         print_json(result.metrics)
     else:
