@@ -1,17 +1,21 @@
-"""Named example paths: the paper's step, rectangle, cursive "So" and PRM-planned trajectories."""
+"""Named example paths: the paper's step, rectangle, cursive "So" and PRM-planned trajectories.
+
+Each preset is a scenario file shipped in the package (`hilare_core/scenarios/NAME.json`,
+docs/scenarios.md); `preset_scenario` loads it whole, `get_preset` gives its path and map.
+"""
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Callable
 from dataclasses import dataclass
+from importlib import resources
 
 import numpy as np
 
 from hilare_core.errors import InputError
-from hilare_core.maps import ObstacleMap, parse_map
-from hilare_core.paths import default_start_pose
-from hilare_core.planner import PlanResult, plan_path
+from hilare_core.scenario import Scenario, parse_scenario_json
+
+# The presets in the order they are listed.
+PRESET_NAMES = ("step", "rectangle", "prm", "so")
 
 
 @dataclass(frozen=True)
@@ -26,135 +30,32 @@ class Preset:
     map: dict | None = None
 
 
-def _step() -> Preset:
-    corners = [(200, 200), (400, 200), (400, 400), (600, 400), (600, 600), (800, 600), (800, 800)]
-    return Preset(
-        "step",
-        "A staircase of three 200 mm steps from (200, 200) to (800, 800), the kind of "
-        "step-shaped path the paper tunes on (§3, Fig. 7).",
-        np.array(corners, dtype=float),
-        (200.0, 200.0, 0.0),
-    )
-
-
-def _rectangle() -> Preset:
-    corners = [(200, 200), (600, 200), (600, 500), (200, 500), (200, 200)]
-    return Preset(
-        "rectangle",
-        "The paper's 400 × 300 mm rectangle (§4.2.2), once round from (200, 200) heading +x.",
-        np.array(corners, dtype=float),
-        (200.0, 200.0, 0.0),
-    )
-
-
-def _so() -> Preset:
-    # One forward stroke: the S from its top right, a loop under it, then the o clockwise with
-    # an exit tail; 43 waypoints like the paper's hand-drawn word (§4.2.3).
-    stroke = [
-        (470, 1030),
-        (431, 1082),
-        (371, 1108),
-        (305, 1106),
-        (249, 1074),
-        (225, 1013),
-        (245, 952),
-        (295, 909),
-        (354, 881),
-        (411, 847),
-        (456, 799),
-        (478, 737),
-        (474, 672),
-        (444, 614),
-        (391, 575),
-        (328, 555),
-        (262, 553),
-        (205, 582),
-        (152, 611),
-        (120, 557),
-        (146, 499),
-        (206, 472),
-        (272, 471),
-        (337, 479),
-        (401, 498),
-        (461, 525),
-        (514, 564),
-        (546, 621),
-        (565, 684),
-        (600, 739),
-        (661, 760),
-        (718, 730),
-        (738, 668),
-        (721, 605),
-        (671, 564),
-        (607, 569),
-        (567, 619),
-        (569, 684),
-        (604, 739),
-        (664, 766),
-        (729, 776),
-        (795, 773),
-        (860, 760),
-    ]
-    points = np.array(stroke, dtype=float)
-    return Preset(
-        "so",
-        'The cursive word "So" as one connected stroke of 43 waypoints, drivable forward '
-        "(the paper's cursive-script experiment, §4.2.3).",
-        points,
-        default_start_pose(points),
-    )
-
-
-@functools.lru_cache(maxsize=1)
-def _prm_plan() -> tuple[ObstacleMap, PlanResult]:
-    """The prm platform and its PRM path, planned once (seed 0); both are immutable."""
-    obstacle_map = parse_map(
-        {
-            "bounds": [0, 0, 1000, 1500],
-            "obstacles": [
-                {"polygon": [[100, 420], [380, 420], [380, 520], [100, 520]]},
-                {"polygon": [[620, 300], [760, 300], [760, 440], [620, 440]]},
-                {"circle": [420, 850, 80]},
-                {"circle": [800, 780, 70]},
-                {"polygon": [[520, 1080], [760, 1080], [760, 1180], [520, 1180]]},
-                {"polygon": [[130, 1120], [300, 1230], [130, 1300]]},
-            ],
-        }
-    )
-    return obstacle_map, plan_path(obstacle_map, (200, 200), (700, 1400), seed=0)
-
-
-def _prm() -> Preset:
-    obstacle_map, plan = _prm_plan()
-    return Preset(
-        "prm",
-        "The paper's autonomous run (§4.2.1): PRM waypoints from (200, 200) to (700, 1400) "
-        f"around six obstacles on a 1000 × 1500 mm platform ({plan.length_mm:.0f} mm).",
-        plan.waypoints,
-        default_start_pose(plan.waypoints),
-        obstacle_map.as_dict(),
-    )
-
-
-_BUILDERS: dict[str, Callable[[], Preset]] = {
-    "step": _step,
-    "rectangle": _rectangle,
-    "prm": _prm,
-    "so": _so,
-}
-
-
 def preset_names() -> list[str]:
     """The names of all presets."""
-    return list(_BUILDERS)
+    return list(PRESET_NAMES)
+
+
+def preset_scenario(name: str) -> Scenario:
+    """The scenario file of the preset called name, or InputError listing the valid names.
+
+    The `prm` preset's waypoints are the PRM plan from (200, 200) to (700, 1400) on its map
+    with seed 0, stored so that the preset does not move when the planner changes.
+    """
+    if name not in PRESET_NAMES:
+        raise InputError(
+            "preset", f"unknown preset {name!r}; choose one of {', '.join(PRESET_NAMES)}"
+        )
+    text = resources.files("hilare_core.scenarios").joinpath(f"{name}.json").read_text("utf-8")
+    return parse_scenario_json(text, f"preset {name}")
 
 
 def get_preset(name: str) -> Preset:
     """The preset called name, or InputError listing the valid names."""
-    try:
-        builder = _BUILDERS[name]
-    except KeyError:
-        raise InputError(
-            "preset", f"unknown preset {name!r}; choose one of {', '.join(_BUILDERS)}"
-        ) from None
-    return builder()
+    scenario = preset_scenario(name)
+    return Preset(
+        name=scenario.name,
+        description=scenario.description,
+        waypoints=np.array(scenario.waypoints),
+        start_pose=scenario.resolved_start_pose(),
+        map=None if scenario.map is None else scenario.map.as_dict(),
+    )

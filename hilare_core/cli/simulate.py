@@ -1,8 +1,9 @@
-"""`hilare simulate`: track a preset or a waypoint file and report the paper's metrics."""
+"""`hilare simulate`: run a preset, a waypoint file or a scenario; report the paper's metrics."""
 
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 
 from hilare_core.cli.common import (
     apply_assignments,
@@ -10,14 +11,12 @@ from hilare_core.cli.common import (
     parse_set_options,
     print_json,
 )
-from hilare_core.controller import ControllerParams
 from hilare_core.logs import write_log_csv, write_log_json
-from hilare_core.maps import parse_map
 from hilare_core.mcap_log import write_log_mcap
 from hilare_core.paths import load_waypoints
-from hilare_core.presets import get_preset
-from hilare_core.robot import RobotSpec
-from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, SimulationResult, simulate
+from hilare_core.presets import preset_scenario
+from hilare_core.scenario import Scenario, load_scenario, save_scenario
+from hilare_core.simulate import SimulationResult
 
 
 def register(subparsers) -> None:
@@ -25,6 +24,9 @@ def register(subparsers) -> None:
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument("--preset", metavar="NAME", help="a preset path (see `hilare presets`)")
     source.add_argument("--waypoints", metavar="FILE", help="a waypoint file (.json or .csv)")
+    source.add_argument(
+        "--scenario", metavar="FILE", help="a scenario file (.json); the options below override it"
+    )
     parser.add_argument(
         "--start", nargs=3, type=float, metavar=("X", "Y", "THETA"), help="start pose [mm, mm, rad]"
     )
@@ -37,7 +39,6 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--velocity-window",
         type=float,
-        default=DEFAULT_VELOCITY_WINDOW_S,
         metavar="S",
         help="trailing window of the measured linear velocity [s] (default 0.05)",
     )
@@ -46,41 +47,54 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--log-mcap", metavar="PATH", help="write the run as MCAP (open it in Foxglove)"
     )
+    parser.add_argument(
+        "--save-scenario", metavar="PATH", help="write the run's setup as a scenario file"
+    )
     parser.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     parser.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    obstacle_map = None
-    if args.preset:
-        preset = get_preset(args.preset)
-        waypoints, start_pose = preset.waypoints, preset.start_pose
-        obstacle_map = None if preset.map is None else parse_map(preset.map)
-    else:
-        waypoints, start_pose = load_waypoints(args.waypoints)
+    scenario = _source_scenario(args)
+    changes = {}
     if args.start:
-        start_pose = tuple(args.start)
+        changes["start_pose"] = tuple(args.start)
+    if args.velocity_window is not None:
+        changes["velocity_window_s"] = args.velocity_window
     assignments = load_params_file(args.params) if args.params else {}
     assignments.update(parse_set_options(args.set))
-    robot, params = apply_assignments(assignments, RobotSpec(), ControllerParams())
-    result = simulate(
-        waypoints,
-        start_pose=start_pose,
-        robot=robot,
-        params=params,
-        velocity_window_s=args.velocity_window,
+    changes["robot"], changes["params"] = apply_assignments(
+        assignments, scenario.robot, scenario.params
     )
+    scenario = replace(scenario, **changes)
+    result = scenario.simulate()
+    obstacle_map = scenario.map
     if args.log_csv:
         write_log_csv(result, args.log_csv)
     if args.log_json:
         write_log_json(result, args.log_json)
     if args.log_mcap:
         write_log_mcap(result, args.log_mcap, obstacle_map)
+    if args.save_scenario:
+        save_scenario(
+            Scenario.from_result(result, obstacle_map, scenario.name, scenario.description),
+            args.save_scenario,
+        )
     if args.json:
         print_json(result.metrics)
     else:
         print(summary_text(result))
     return 0
+
+
+def _source_scenario(args: argparse.Namespace) -> Scenario:
+    """The scenario of --preset, --scenario or --waypoints (the defaults for the rest)."""
+    if args.preset:
+        return preset_scenario(args.preset)
+    if args.scenario:
+        return load_scenario(args.scenario)
+    waypoints, start_pose = load_waypoints(args.waypoints)
+    return Scenario(waypoints=waypoints, start_pose=start_pose)
 
 
 def summary_text(result: SimulationResult) -> str:

@@ -85,7 +85,7 @@ def test_logs_are_written(cli, tmp_path):
 @pytest.mark.parametrize(
     ("argv", "words"),
     [
-        (["simulate"], "one of the arguments --preset --waypoints is required"),
+        (["simulate"], "one of the arguments --preset --waypoints --scenario is required"),
         (["simulate", "--preset", "nope"], "unknown preset 'nope'"),
         (["simulate", "--preset", "so", "--set", "kk=1"], "valid names: k1, k2, k3"),
         (["simulate", "--preset", "so", "--set", "k1"], "NAME=VALUE"),
