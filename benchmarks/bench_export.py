@@ -12,7 +12,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from hilare_core.evaluate import evaluate_trajectory, parse_trajectory_csv, relative_difference
+from hilare_core.compare import relative_difference
+from hilare_core.evaluate import evaluate_trajectory, parse_trajectory_csv
 from hilare_core.logs import log_csv_text, write_log_csv
 from hilare_core.mcap_log import write_log_mcap
 from hilare_core.presets import get_preset, preset_names

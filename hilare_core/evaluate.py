@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -389,26 +388,3 @@ def evaluate_trajectory(
         measured_velocity_mm_s=score.measured_velocity_mm_s,
         n_scored=score.n_scored,
     )
-
-
-def relative_difference(a: dict, b: dict) -> dict[str, float]:
-    """|a - b| / max(|a|, |b|) per numeric metric both have (0 where both are 0); lists
-    (waypoint_arrival_s) give their largest element difference, inf if their lengths differ."""
-    out = {}
-    for key in METRIC_KEYS:
-        x, y = a.get(key), b.get(key)
-        if x is None or y is None:
-            continue
-        if isinstance(x, list):
-            if len(x) != len(y):
-                out[key] = math.inf
-                continue
-            out[key] = max((_relative(p, q) for p, q in zip(x, y, strict=True)), default=0.0)
-        else:
-            out[key] = _relative(float(x), float(y))
-    return out
-
-
-def _relative(x: float, y: float) -> float:
-    scale = max(abs(x), abs(y))
-    return abs(x - y) / scale if scale > 0 else 0.0
