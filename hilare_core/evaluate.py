@@ -272,11 +272,15 @@ def sampled_trajectory_metrics(
         "velocity_window_s",
         f"must be > 0 and <= {MAX_VELOCITY_WINDOW_S:g} s, got {velocity_window_s}",
     )
-    t_s = np.asarray(t_s, dtype=np.float64)
+    d_t = require_finite("d_t_mm", d_t_mm)
+    require(d_t > 0, "d_t_mm", f"must be > 0, got {d_t_mm}")
+    v_r = require_finite("v_r_mm_s", v_r_mm_s)
     xy = np.ascontiguousarray(xy_mm, dtype=np.float64)
-    if instants is None:
-        instants = np.ones(len(t_s), dtype=bool)
-    segment, passed_at, end, reached = _switch_along(xy, instants, points, float(d_t_mm))
+    require(xy.ndim == 2 and xy.shape[1] == 2, "trajectory", "positions must be (n, 2) [mm]")
+    t_s = make_trajectory(t_s, xy[:, 0], xy[:, 1]).t_s
+    instants = np.ones(len(t_s), dtype=bool) if instants is None else np.asarray(instants, bool)
+    require(instants.shape == t_s.shape, "instants", f"must be {len(t_s)} flags, one a sample")
+    segment, passed_at, end, reached = _switch_along(xy, instants, points, d_t)
 
     scored = slice(1, end + 1)
     weight = np.diff(t_s[: end + 1])
@@ -296,7 +300,7 @@ def sampled_trajectory_metrics(
         "avg_cross_track_error_mm": _weighted_mean(cte[scored], weight),
         "max_cross_track_error_mm": float(np.max(cte[scored])) if end > 0 else None,
         "avg_linear_velocity_error_mm_s": _weighted_mean(
-            np.abs(speed[scored] - v_r_mm_s)[valid], weight[valid]
+            np.abs(speed[scored] - v_r)[valid], weight[valid]
         ),
         "avg_command_velocity_error_mm_s": None,
         "duration_s": float(t_s[end] - t_s[0]),

@@ -180,3 +180,38 @@ def test_arrays_from_a_request_are_named_by_index():
         params=params,
     )  # fmt: skip
     assert score.metrics["distance_travelled_mm"] == 20.0 and score.n_scored == 2
+
+
+def test_irregular_camera_samples_of_a_run_give_metrics_close_to_the_runs():
+    # ~30 Hz samples at random instants of the 1 ms trace and at its last tick (the run stops
+    # on arriving), the switch tested at every sample
+    preset = get_preset("rectangle")
+    run = simulate(preset.waypoints, start_pose=preset.start_pose)
+    t = np.concatenate([[0.0], run.column("t_s")])
+    xy = np.vstack([preset.start_pose[:2], run.trace[:, 1:3]])
+    rng = np.random.default_rng(0)
+    picked = rng.choice(np.arange(1, len(t)), len(t) // 33)
+    keep = np.unique(np.concatenate([[0], picked, [len(t) - 1]]))
+    assert np.diff(t[keep]).max() > 3 * np.diff(t[keep]).min()  # irregular
+    m = sampled_trajectory_metrics(
+        t[keep], xy[keep], preset.waypoints, d_t_mm=27.0, v_r_mm_s=40.0
+    ).metrics
+    expected = run.metrics
+    assert m["reached_goal"]
+    assert m["duration_s"] == pytest.approx(expected["duration_s"], abs=0.2)
+    for key in ("avg_cross_track_error_mm", "avg_linear_velocity_error_mm_s"):
+        assert m[key] == pytest.approx(expected[key], rel=0.1), key
+    assert m["distance_travelled_mm"] == pytest.approx(expected["distance_travelled_mm"], rel=0.01)
+
+
+def test_sampled_metrics_check_their_arrays():
+    with pytest.raises(InputError, match=r"^trajectory.t_s\[2\]: must be after"):
+        sampled_trajectory_metrics([0, 1, 1], [[0, 0]] * 3, LINE, d_t_mm=27, v_r_mm_s=40)
+    with pytest.raises(InputError, match=r"^trajectory: positions must be \(n, 2\)"):
+        sampled_trajectory_metrics([0, 1], [0, 1], LINE, d_t_mm=27, v_r_mm_s=40)
+    with pytest.raises(InputError, match=r"^instants: must be 2 flags"):
+        sampled_trajectory_metrics(
+            [0, 1], [[0, 0], [1, 0]], LINE, d_t_mm=27, v_r_mm_s=40, instants=[True]
+        )
+    with pytest.raises(InputError, match=r"^d_t_mm: must be > 0"):
+        sampled_trajectory_metrics([0, 1], [[0, 0], [1, 0]], LINE, d_t_mm=0, v_r_mm_s=40)

@@ -11,6 +11,8 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 from hilare_core.cli import run
+from hilare_core.mcap_log import write_log_mcap
+from hilare_core.simulate import simulate
 
 POSE_SCHEMA = "foxglove.PoseInFrame"
 SCENE_SCHEMA = "foxglove.SceneUpdate"
@@ -157,3 +159,11 @@ def test_a_planned_run_draws_its_obstacles(cli, tmp_path):
     with open(path, "rb") as handle:
         topics = {c.topic for c in make_reader(handle).get_summary().channels.values()}
     assert "/pose/true" not in topics and "/pose/estimated" in topics
+
+
+def test_a_run_cut_before_the_velocity_window_has_no_measured_velocity(tmp_path):
+    path = tmp_path / "short.mcap"
+    write_log_mcap(simulate([[0, 0], [300, 0]], max_duration_s=0.01), path)
+    errors = [json.loads(data) for _, data in _raw(path, "/error")]
+    assert len(errors) == 10 and {e["measured_velocity_mm_s"] for e in errors} == {None}
+    assert len(_raw(path, "/pose/estimated")) == 10 and len(_raw(path, "/scene/target")) == 1
