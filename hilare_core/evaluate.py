@@ -22,11 +22,13 @@ from hilare_core.errors import InputError, require, require_finite
 from hilare_core.metrics import METRIC_KEYS, cross_track_errors, path_length_mm
 from hilare_core.paths import validate_start_pose, validate_waypoints
 from hilare_core.robot import RobotSpec
-from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, TRACE_COLUMNS
+from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
 
 REQUIRED_COLUMNS = ("t_s", "x_mm", "y_mm")
 # Columns of this product's run log that give the metrics a trajectory alone cannot.
 LOG_COLUMNS = ("v_cmd_mm_s", "steps_right", "steps_left")
+# Columns only this product's run log has: a file with all of them is one of its logs.
+_RUN_LOG_MARKERS = ("omega_cmd_rad_s", "steps_right", "steps_left", "waypoint_index")
 MAX_SAMPLES = 5_000_000
 MAX_VELOCITY_WINDOW_S = 10.0
 # A sample is a switch instant when its time is a whole number of periods within this fraction
@@ -185,9 +187,10 @@ def load_trajectory(path: str | Path) -> Trajectory:
 
 
 def default_switch_period_s(trajectory: Trajectory) -> float | None:
-    """The control period T_lag when the trajectory is this product's own run log (it has every
-    column of the log), else None: Eq. (8) is then tested at every sample."""
-    if set(TRACE_COLUMNS) <= set(trajectory.columns):
+    """The control period T_lag when the trajectory is this product's own run log (it has the
+    log's command, step and waypoint columns), else None: Eq. (8) is then tested at every
+    sample."""
+    if set(_RUN_LOG_MARKERS) <= set(trajectory.columns):
         return RobotSpec().control_period_s
     return None
 
