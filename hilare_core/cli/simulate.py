@@ -68,16 +68,15 @@ def run(args: argparse.Namespace) -> int:
     )
     scenario = replace(scenario, **changes)
     result = scenario.simulate()
-    obstacle_map = scenario.map
     if args.log_csv:
         write_log_csv(result, args.log_csv)
     if args.log_json:
         write_log_json(result, args.log_json)
     if args.log_mcap:
-        write_log_mcap(result, args.log_mcap, obstacle_map)
+        write_log_mcap(result, args.log_mcap, scenario.map)
     if args.save_scenario:
         save_scenario(
-            Scenario.from_result(result, obstacle_map, scenario.name, scenario.description),
+            Scenario.from_result(result, scenario.map, scenario.name, scenario.description),
             args.save_scenario,
         )
     if args.json:
