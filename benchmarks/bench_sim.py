@@ -1,8 +1,9 @@
 """Simulation speed: ns per simulated tick per parameter set, single and batched.
 
 Runs the numba kernel on the `step` preset with the paper's set (single, full trace) and with
-N = 50 and N = 1000 random sets from Table 2's ranges (batched, metrics only), and the same
-kernel as plain Python (`py_func`) on a shorter run as the in-run baseline. Last line: JSON.
+N = 50 and N = 1000 random sets from Table 2's ranges (batched, metrics only), the same 1000 sets
+disturbed by the `experiment` profile (one seed each), and the same kernel as plain Python
+(`py_func`) on a shorter run as the in-run baseline. Last line: JSON.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import time
 import numpy as np
 
 from hilare_core.controller import ControllerParams
+from hilare_core.disturbance import run_seeds
 from hilare_core.presets import get_preset
 from hilare_core.robot import RobotSpec
 from hilare_core.simulate import simulate, simulate_batch
@@ -66,6 +68,24 @@ def main() -> None:
             f"= {ns_batched[n]:.2f} ns/tick/set (wall, both cores)"
         )
 
+    sets = table2_sets(1000, np.random.default_rng(1))
+    seeds = run_seeds(0, len(sets))
+    ns_pair = {}
+    for profile in ("ideal", "experiment"):
+
+        def batch(profile=profile):
+            return simulate_batch(
+                waypoints, sets, start_pose=start, disturbance=profile, seeds=seeds
+            )
+
+        total_ticks = float(np.sum(np.round(batch().metric("duration_s") * 1000)))
+        ns_pair[profile] = best_of(3, batch) / total_ticks * 1e9
+    ratio = ns_pair["experiment"] / ns_pair["ideal"]
+    print(
+        f"batched N=1000, disturbed by `experiment`: {ns_pair['experiment']:.2f} ns/tick/set "
+        f"vs {ns_pair['ideal']:.2f} ideal on the same sets and seeds: {ratio:.2f}x"
+    )
+
     from hilare_core import simulate as sim_module
 
     python_ticks = 2000
@@ -85,6 +105,8 @@ def main() -> None:
                 "ns_per_tick_single": round(ns_single, 3),
                 "ns_per_tick_batched": round(ns_batched[1000], 3),
                 "ns_per_tick_batched_n50": round(ns_batched[50], 3),
+                "ns_per_tick_batched_disturbed": round(ns_pair["experiment"], 3),
+                "disturbed_over_ideal": round(ratio, 3),
                 "realtime_factor": round(ticks * 1e-3 / t_single, 1),
                 "speedup_vs_python": round(speedup, 1),
             }

@@ -28,7 +28,8 @@ def log_csv_text(result: SimulationResult) -> str:
 
 
 def log_metadata(result: SimulationResult) -> dict:
-    """What produced the run: robot, params, start pose, waypoints, metrics, version."""
+    """What produced the run: robot, params, start pose, waypoints, disturbance profile, seed
+    and what it drew, metrics, version."""
     return {
         "version": __version__,
         "robot": asdict(result.robot),
@@ -36,6 +37,9 @@ def log_metadata(result: SimulationResult) -> dict:
         "start_pose": list(result.start_pose),
         "waypoints": result.waypoints.tolist(),
         "velocity_window_s": result.velocity_window_s,
+        "disturbance": asdict(result.disturbance),
+        "seed": result.seed,
+        "drawn": result.drawn_values,
         "metrics": result.metrics,
     }
 

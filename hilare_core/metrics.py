@@ -20,6 +20,7 @@ METRIC_KEYS = (
     "steps_right",
     "steps_left",
     "waypoint_arrival_s",
+    "final_odometry_error_mm",
 )
 
 # Layout of the kernel's summary vector, one slot per scalar the kernel accumulates.
@@ -33,6 +34,7 @@ SUMMARY_FIELDS = (
     "distance_travelled_mm",
     "steps_right",
     "steps_left",
+    "final_odometry_error_mm",
 )
 
 

@@ -15,9 +15,16 @@ from numba import njit, prange
 
 from hilare_core.constraints import limit_angular, limit_linear, limit_motor
 from hilare_core.controller import ControllerParams, kanayama, posture_error, within_transition
+from hilare_core.disturbance import (
+    DRAWN_FIELDS,
+    DisturbanceProfile,
+    get_disturbance,
+    validate_seed,
+)
 from hilare_core.errors import require, require_finite
 from hilare_core.metrics import SUMMARY_FIELDS, cross_track_error, metrics_dict, path_length_mm
 from hilare_core.paths import default_start_pose, validate_start_pose, validate_waypoints
+from hilare_core.randomness import normal_pair, seed_state, substream, uniform
 from hilare_core.robot import RobotSpec, body_velocity, wheel_rates
 from hilare_core.stepper import step_wheel, stepped_rate
 
@@ -34,9 +41,15 @@ TRACE_COLUMNS = (
     "steps_left",
     "waypoint_index",
     "cross_track_error_mm",
+    "true_x_mm",
+    "true_y_mm",
+    "true_theta_rad",
 )
 DEFAULT_VELOCITY_WINDOW_S = 0.05
 _N_SUMMARY = len(SUMMARY_FIELDS)
+_N_COLUMNS = len(TRACE_COLUMNS)
+_N_DRAWN = len(DRAWN_FIELDS)
+_SQRT_3 = math.sqrt(3.0)
 MAX_DURATION_S = 3600.0
 _HEADING_CACHE_SIZE = 4096  # a power of two
 
@@ -60,21 +73,70 @@ def heading_rad(theta0_rad: float, net_turn_steps: int, turn_per_step_rad: float
 
 
 @njit(cache=True)
-def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace):
-    """One run. Returns (trace rows, summary vector, arrival time per waypoint).
+def rotate(cos_theta: float, sin_theta: float, turn_rad: float) -> tuple[float, float]:
+    """(cos, sin) of θ + turn from those of θ, for a turn of a few steps (|turn| < 0.01 rad:
+    the series below are then exact to the last bit); Eq. (31)'s θ_{i+1} = θ_i + ω_i·Δt."""
+    t2 = turn_rad * turn_rad
+    cos_turn = 1.0 - t2 * (0.5 - t2 * (1.0 / 24.0 - t2 / 720.0))
+    sin_turn = turn_rad * (1.0 - t2 * (1.0 / 6.0 - t2 * (1.0 / 120.0 - t2 / 5040.0)))
+    return (
+        cos_theta * cos_turn - sin_theta * sin_turn,
+        sin_theta * cos_turn + cos_theta * sin_turn,
+    )
 
-    trace: a (max_ticks, 12) buffer the rows are written to, or a (0, 12) array for no trace
+
+@njit(cache=True)
+def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace, disturbance, seed):
+    """One run. Returns (trace rows, summary vector, arrival time per waypoint, drawn values).
+
+    trace: a (max_ticks, 15) buffer the rows are written to, or a (0, 15) array for no trace
     (allocated by the caller: numpy maps large buffers in huge pages, numba would not).
 
     robot: [w_T, d_w, β, Δt, a, ticks per control cycle, ticks per second];
     ctrl: ControllerParams.as_array(). Times are tick / (ticks per second), so 1 ms ticks give
     times without rounding noise.
+
+    disturbance: DisturbanceProfile.as_array(); seed: the run's seed (int64 >= 0). The
+    controller sees only the estimate (x, y, θ) of Eq. (31); the true pose (tx, ty, tθ) moves
+    by what the wheels really did, and the metrics are what the camera sees of it
+    (docs/experiment.md). drawn: the values of DRAWN_FIELDS.
     """
     w_t, d_w, beta, dt, a_max = robot[0], robot[1], robot[2], robot[3], robot[4]
     control_every = int(robot[5])
     rate = robot[6]
     k1, k2, k3, v_r, omega_r = ctrl[0], ctrl[1], ctrl[2], ctrl[3], ctrl[4]
     v_min, v_max, omega_min, omega_max, d_t = ctrl[5], ctrl[6], ctrl[7], ctrl[8], ctrl[9]
+
+    # Per-run draws, then one stream per per-step source (docs/experiment.md).
+    rng = seed_state(seed)
+    rng, n_x, n_y = normal_pair(rng)
+    rng, n_theta, n_right = normal_pair(rng)
+    rng, n_left, n_track = normal_pair(rng)
+    rng_slip = substream(rng, 1)
+    rng_loss = substream(rng, 2)
+    rng_camera = substream(rng, 3)
+    tx = start_pose[0] + disturbance[0] * n_x
+    ty = start_pose[1] + disturbance[0] * n_y
+    ttheta = start_pose[2] + disturbance[1] * n_theta
+    d_right = d_w * (1.0 + disturbance[2] * n_right)
+    d_left = d_w * (1.0 + disturbance[2] * n_left)
+    w_true = w_t * (1.0 + disturbance[3] * n_track)
+    drawn = np.array([tx, ty, ttheta, d_right, d_left, w_true])
+    rim_right = beta * d_right / 2.0  # true travel of one step [mm]
+    rim_left = beta * d_left / 2.0
+    slip_half_width = _SQRT_3 * disturbance[4]
+    loss_per_rad_s = disturbance[5] * d_w / (2.0 * a_max)  # P / ω_max, ω_max of Eq. (17)
+    dynamics = False
+    for j in range(6):
+        dynamics = dynamics or disturbance[j] > 0.0
+    camera_every = 1
+    if disturbance[6] > 0.0:
+        camera_every = max(1, int(round(rate / disturbance[6])))
+    camera_noise = disturbance[7]
+    camera = camera_every > 1 or camera_noise > 0.0
+    camera_window = max(1, int(round(window_ticks / camera_every)))  # in camera frames
+    camera_window_s = camera_window * camera_every * dt
+    tcos, tsin = math.cos(ttheta), math.sin(ttheta)
 
     n_wp = waypoints.shape[0]
     seg_ux = np.zeros(n_wp)
@@ -102,10 +164,16 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace):
     cached_sin = np.empty(_HEADING_CACHE_SIZE)
     ring_x = np.empty(window_ticks)
     ring_y = np.empty(window_ticks)
-    ring_x[0] = x
-    ring_y[0] = y
-    slot = 0  # tick % window_ticks
+    ring_x[0] = tx
+    ring_y[0] = ty
+    if camera:  # the camera's first frame, at tick 0
+        rng_camera, n_x, n_y = normal_pair(rng_camera)
+        ring_x[0] = tx + camera_noise * n_x
+        ring_y[0] = ty + camera_noise * n_y
+    slot = 0  # tick % window_ticks, or the camera frame % camera_window
     window_s = window_ticks * dt
+    until_frame = camera_every
+    n_frames = 0
 
     k = 1
     reached = False
@@ -118,7 +186,7 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace):
     steps_r = 0
     steps_l = 0
     cte = cross_track_error(
-        x, y, waypoints[0, 0], waypoints[0, 1], seg_ux[1], seg_uy[1], seg_len[1]
+        tx, ty, waypoints[0, 0], waypoints[0, 1], seg_ux[1], seg_uy[1], seg_len[1]
     )
     sum_cte = 0.0
     max_cte = 0.0
@@ -169,28 +237,92 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace):
                     cached_sin[entry] = math.sin(theta)
                 cos_t = cached_cos[entry]
                 sin_t = cached_sin[entry]
-            distance += abs(v) * dt
+            if dynamics:  # what the wheels really did
+                travel_r = 0.0
+                if step_r != 0:
+                    travel_r = step_r * rim_right
+                    if slip_half_width > 0.0:
+                        rng_slip, u = uniform(rng_slip)
+                        travel_r *= 1.0 + slip_half_width * (2.0 * u - 1.0)
+                    if loss_per_rad_s > 0.0:
+                        rng_loss, u = uniform(rng_loss)
+                        if u < loss_per_rad_s * abs(wheel_r):
+                            travel_r = 0.0
+                travel_l = 0.0
+                if step_l != 0:
+                    travel_l = step_l * rim_left
+                    if slip_half_width > 0.0:
+                        rng_slip, u = uniform(rng_slip)
+                        travel_l *= 1.0 + slip_half_width * (2.0 * u - 1.0)
+                    if loss_per_rad_s > 0.0:
+                        rng_loss, u = uniform(rng_loss)
+                        if u < loss_per_rad_s * abs(wheel_l):
+                            travel_l = 0.0
+                travel = 0.5 * (travel_r + travel_l)
+                tx += travel * tcos
+                ty += travel * tsin
+                turn = (travel_r - travel_l) / w_true
+                if turn != 0.0:
+                    ttheta += turn
+                    tcos, tsin = rotate(tcos, tsin, turn)
+                distance += abs(travel)
+            else:
+                tx, ty, ttheta = x, y, theta
+                distance += abs(v) * dt
             k_before = -1  # the pose moved: the cross-track error changes
         if k != k_before:
             cte = cross_track_error(
-                x, y, waypoints[k - 1, 0], waypoints[k - 1, 1], seg_ux[k], seg_uy[k], seg_len[k]
+                tx, ty, waypoints[k - 1, 0], waypoints[k - 1, 1], seg_ux[k], seg_uy[k], seg_len[k]
             )
         tick += 1
 
-        sum_cte += cte
-        if cte > max_cte:
-            max_cte = cte
         sum_cmd_err += abs(v_cmd - v_r)
-        slot += 1
-        if slot == window_ticks:
-            slot = 0
-        if tick >= window_ticks:
-            dx = x - ring_x[slot]
-            dy = y - ring_y[slot]
-            sum_vel_err += abs(math.sqrt(dx * dx + dy * dy) / window_s - v_r)
-            n_vel += 1
-        ring_x[slot] = x
-        ring_y[slot] = y
+        if not camera:  # the true pose, exactly, at every tick
+            sum_cte += cte
+            if cte > max_cte:
+                max_cte = cte
+            slot += 1
+            if slot == window_ticks:
+                slot = 0
+            if tick >= window_ticks:
+                dx = tx - ring_x[slot]
+                dy = ty - ring_y[slot]
+                sum_vel_err += abs(math.sqrt(dx * dx + dy * dy) / window_s - v_r)
+                n_vel += 1
+            ring_x[slot] = tx
+            ring_y[slot] = ty
+        else:
+            until_frame -= 1
+            if until_frame == 0:  # a camera frame: the true pose plus noise
+                until_frame = camera_every
+                n_frames += 1
+                mx, my = tx, ty
+                if camera_noise > 0.0:
+                    rng_camera, n_x, n_y = normal_pair(rng_camera)
+                    mx += camera_noise * n_x
+                    my += camera_noise * n_y
+                seen = cross_track_error(
+                    mx,
+                    my,
+                    waypoints[k - 1, 0],
+                    waypoints[k - 1, 1],
+                    seg_ux[k],
+                    seg_uy[k],
+                    seg_len[k],
+                )
+                sum_cte += seen
+                if seen > max_cte:
+                    max_cte = seen
+                slot += 1
+                if slot == camera_window:
+                    slot = 0
+                if n_frames >= camera_window:
+                    dx = mx - ring_x[slot]
+                    dy = my - ring_y[slot]
+                    sum_vel_err += abs(math.sqrt(dx * dx + dy * dy) / camera_window_s - v_r)
+                    n_vel += 1
+                ring_x[slot] = mx
+                ring_y[slot] = my
 
         if record:
             i = tick - 1
@@ -206,10 +338,16 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace):
             trace[i, 9] = steps_l
             trace[i, 10] = k
             trace[i, 11] = cte
+            trace[i, 12] = tx
+            trace[i, 13] = ty
+            trace[i, 14] = ttheta
 
     summary = np.zeros(_N_SUMMARY)  # in SUMMARY_FIELDS order
     if tick > 0:
-        summary[0] = sum_cte / tick
+        if not camera:
+            summary[0] = sum_cte / tick
+        elif n_frames > 0:
+            summary[0] = sum_cte / n_frames
         summary[3] = sum_cmd_err / tick
     summary[1] = max_cte
     if n_vel > 0:
@@ -219,26 +357,39 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace):
     summary[6] = distance
     summary[7] = steps_r
     summary[8] = steps_l
-    return trace[:tick], summary, arrivals
+    summary[9] = math.hypot(tx - x, ty - y)
+    return trace[:tick], summary, arrivals, drawn
 
 
 @njit(cache=True, parallel=True)
-def _kernel_batch(waypoints, start_pose, robot, ctrl_sets, window_ticks, max_ticks):
-    """Runs row i of ctrl_sets for at most max_ticks[i] ticks on one path.
+def _kernel_batch(
+    waypoints, start_pose, robot, ctrl_sets, window_ticks, max_ticks, disturbance, seeds
+):
+    """Runs row i of ctrl_sets with seed seeds[i] for at most max_ticks[i] ticks on one path.
 
-    Returns (summaries (N, S), arrivals (N, n)).
+    Returns (summaries (N, S), arrivals (N, n), drawn (N, len(DRAWN_FIELDS))).
     """
     n_sets = ctrl_sets.shape[0]
-    no_trace = np.empty((0, 12))
+    no_trace = np.empty((0, _N_COLUMNS))
     summaries = np.empty((n_sets, _N_SUMMARY))
     arrivals = np.empty((n_sets, waypoints.shape[0]))
+    drawn = np.empty((n_sets, _N_DRAWN))
     for i in prange(n_sets):
-        _, summary, arrival = _kernel(
-            waypoints, start_pose, robot, ctrl_sets[i], window_ticks, max_ticks[i], no_trace
+        _, summary, arrival, values = _kernel(
+            waypoints,
+            start_pose,
+            robot,
+            ctrl_sets[i],
+            window_ticks,
+            max_ticks[i],
+            no_trace,
+            disturbance,
+            seeds[i],
         )
         summaries[i] = summary
         arrivals[i] = arrival
-    return summaries, arrivals
+        drawn[i] = values
+    return summaries, arrivals, drawn
 
 
 @dataclass(frozen=True)
@@ -252,19 +403,43 @@ class SimulationResult:
     velocity_window_s: float
     trace: np.ndarray
     metrics: dict
+    disturbance: DisturbanceProfile = DisturbanceProfile()
+    seed: int = 0
+    drawn: dict | None = None
+
+    @property
+    def drawn_values(self) -> dict:
+        """What the seed drew (DRAWN_FIELDS); a result built without `drawn` is an ideal run,
+        whose values are the nominal start pose and robot."""
+        if self.drawn is not None:
+            return self.drawn
+        nominal = (
+            *self.start_pose,
+            self.robot.wheel_diameter_mm,
+            self.robot.wheel_diameter_mm,
+            self.robot.track_width_mm,
+        )
+        return drawn_dict(np.array(nominal))
+
+    @property
+    def true_start_pose(self) -> tuple[float, float, float]:
+        """The pose the robot really started from (the start pose in ideal runs)."""
+        return tuple(self.drawn_values[name] for name in DRAWN_FIELDS[:3])
 
     def column(self, name: str) -> np.ndarray:
         """One trace column by its name in TRACE_COLUMNS."""
         return self.trace[:, TRACE_COLUMNS.index(name)]
 
     def measured_velocity_mm_s(self) -> np.ndarray:
-        """Per tick, the centre's displacement over the trailing velocity window / the window.
+        """Per tick, the true centre's displacement over the trailing velocity window / the window.
 
-        What a camera measures (design.md §4.7) [mm/s]; NaN until the window has filled. The mean
-        of |measured - v_r| over the other ticks is `avg_linear_velocity_error_mm_s`.
+        What an exact camera at every tick measures [mm/s]; NaN until the window has filled.
+        Without a camera in the profile, the mean of |measured - v_r| over the other ticks is
+        `avg_linear_velocity_error_mm_s`.
         """
         window = _window_ticks(self.velocity_window_s, self.robot)
-        positions = np.vstack([self.start_pose[:2], self.trace[:, 1:3]])
+        true_xy = [TRACE_COLUMNS.index("true_x_mm"), TRACE_COLUMNS.index("true_y_mm")]
+        positions = np.vstack([self.true_start_pose[:2], self.trace[:, true_xy]])
         speed = np.full(len(self.trace), np.nan)
         moved = positions[window:] - positions[:-window]
         speed[window - 1 :] = np.sqrt(np.sum(moved * moved, axis=1)) / (window * self.robot.dt_s)
@@ -278,6 +453,8 @@ class BatchResult:
     waypoints: np.ndarray
     summaries: np.ndarray
     arrivals_s: np.ndarray
+    drawn: np.ndarray | None = None
+    seeds: np.ndarray | None = None
 
     def metric(self, name: str) -> np.ndarray:
         """One summary metric (a key of SUMMARY_FIELDS) for all N runs, shape (N,)."""
@@ -286,6 +463,15 @@ class BatchResult:
     def metrics(self, i: int) -> dict:
         """The metrics of run i, with the same keys and values as `simulate(...).metrics`."""
         return metrics_dict(self.summaries[i], self.arrivals_s[i], self.waypoints)
+
+    def drawn_values(self, i: int) -> dict:
+        """What run i's seed drew (DRAWN_FIELDS), as `simulate(...).drawn`."""
+        return drawn_dict(self.drawn[i])
+
+
+def drawn_dict(values: np.ndarray) -> dict:
+    """The kernel's drawn values under DRAWN_FIELDS."""
+    return {name: float(v) for name, v in zip(DRAWN_FIELDS, values, strict=True)}
 
 
 def timeout_s(waypoints: np.ndarray, start_pose: tuple, v_r_mm_s: float) -> float:
@@ -333,11 +519,14 @@ def kernel_arguments(
     params: ControllerParams,
     velocity_window_s: float,
     max_duration_s: float | None = None,
+    disturbance=None,
+    seed: int = 0,
 ) -> dict:
     """Validated keyword arguments of the single-run kernel `_kernel`, with a trace buffer.
 
-    max_duration_s defaults to `timeout_s` of the path. The buffer is virtual memory: only the
-    rows the run writes are ever mapped in.
+    max_duration_s defaults to `timeout_s` of the path; disturbance is anything
+    `get_disturbance` takes (default `ideal`). The buffer is virtual memory: only the rows the
+    run writes are ever mapped in.
     """
     points = validate_waypoints(waypoints)
     pose = _check_start_pose(start_pose, points)
@@ -364,7 +553,9 @@ def kernel_arguments(
         "ctrl": params.as_array(),
         "window_ticks": _window_ticks(velocity_window_s, robot),
         "max_ticks": max_ticks,
-        "trace": np.empty((max_ticks, len(TRACE_COLUMNS))),
+        "trace": np.empty((max_ticks, _N_COLUMNS)),
+        "disturbance": get_disturbance(disturbance).as_array(),
+        "seed": validate_seed(seed),
     }
 
 
@@ -376,20 +567,28 @@ def simulate(
     params: ControllerParams | None = None,
     velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S,
     max_duration_s: float | None = None,
+    disturbance=None,
+    seed: int = 0,
 ) -> SimulationResult:
     """Track the waypoints from start_pose (default: waypoint 0 facing waypoint 1).
 
     Args:
         waypoints: (n, 2) waypoints [mm]; waypoint 0 is the start.
-        start_pose: (x [mm], y [mm], θ [rad]).
+        start_pose: (x [mm], y [mm], θ [rad]) the robot believes it starts from.
         robot, params: robot and controller; default the paper's (Table 1, optimized set).
         velocity_window_s: trailing window of the measured linear velocity [s].
         max_duration_s: stop after this time [s]; default `timeout_s`.
+        disturbance: a DisturbanceProfile, a profile name, a JSON file or a mapping of its
+            fields; default `ideal`.
+        seed: the run's seed, an int in [0, 2^63 - 1].
     """
     robot = robot or RobotSpec()
     params = params or ControllerParams()
-    args = kernel_arguments(waypoints, start_pose, robot, params, velocity_window_s, max_duration_s)
-    trace, summary, arrivals = _kernel(**args)
+    profile = get_disturbance(disturbance)
+    args = kernel_arguments(
+        waypoints, start_pose, robot, params, velocity_window_s, max_duration_s, profile, seed
+    )
+    trace, summary, arrivals, drawn = _kernel(**args)
     return SimulationResult(
         waypoints=args["waypoints"],
         start_pose=tuple(float(v) for v in args["start_pose"]),
@@ -398,6 +597,9 @@ def simulate(
         velocity_window_s=float(velocity_window_s),
         trace=trace,
         metrics=metrics_dict(summary, arrivals, args["waypoints"]),
+        disturbance=profile,
+        seed=args["seed"],
+        drawn=drawn_dict(drawn),
     )
 
 
@@ -408,6 +610,8 @@ def simulate_batch(
     start_pose=None,
     robot: RobotSpec | None = None,
     velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S,
+    disturbance=None,
+    seeds=None,
 ) -> BatchResult:
     """Run many controller parameter sets on one path in parallel; metrics only.
 
@@ -415,19 +619,36 @@ def simulate_batch(
         waypoints: (n, 2) waypoints [mm].
         param_sets: a sequence of ControllerParams, or an (N, 10) array whose columns are
             CONTROLLER_FIELDS (rows are validated by building ControllerParams).
+        disturbance: one profile for every run, as `simulate` takes it; default `ideal`.
+        seeds: run i's seed (N ints); default 0 for every run. Row i equals
+            `simulate(..., params=param_sets[i], disturbance=disturbance, seed=seeds[i])`.
     """
     robot = robot or RobotSpec()
     sets = [p if isinstance(p, ControllerParams) else ControllerParams(*p) for p in param_sets]
     require(len(sets) > 0, "param_sets", "needs at least one parameter set")
-    args = kernel_arguments(waypoints, start_pose, robot, sets[0], velocity_window_s)
+    if seeds is None:
+        seeds = [0] * len(sets)
+    require(
+        len(seeds) == len(sets),
+        "seeds",
+        f"needs one seed per parameter set ({len(sets)}), got {len(seeds)}",
+    )
+    seed_array = np.array([validate_seed(s, f"seeds[{i}]") for i, s in enumerate(seeds)])
+    args = kernel_arguments(
+        waypoints, start_pose, robot, sets[0], velocity_window_s, disturbance=disturbance
+    )
     points, pose = args["waypoints"], tuple(args["start_pose"])
     max_ticks = [_max_ticks(timeout_s(points, pose, p.v_r_mm_s), robot) for p in sets]
-    summaries, arrivals = _kernel_batch(
+    summaries, arrivals, drawn = _kernel_batch(
         points,
         args["start_pose"],
         args["robot"],
         np.array([p.as_array() for p in sets]),
         args["window_ticks"],
         np.array(max_ticks, dtype=np.int64),
+        args["disturbance"],
+        seed_array.astype(np.int64),
     )
-    return BatchResult(waypoints=points, summaries=summaries, arrivals_s=arrivals)
+    return BatchResult(
+        waypoints=points, summaries=summaries, arrivals_s=arrivals, drawn=drawn, seeds=seed_array
+    )

@@ -12,7 +12,8 @@ from hilare_core.simulate import simulate
 
 HEADER = (
     "t_s,x_mm,y_mm,theta_rad,v_mm_s,omega_rad_s,v_cmd_mm_s,omega_cmd_rad_s,"
-    "steps_right,steps_left,waypoint_index,cross_track_error_mm"
+    "steps_right,steps_left,waypoint_index,cross_track_error_mm,"
+    "true_x_mm,true_y_mm,true_theta_rad"
 )
 
 
@@ -64,3 +65,16 @@ def test_writes_leave_no_temporary_files(tmp_path):
     write_log_csv(result, tmp_path / "a.csv")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv"]
     assert (tmp_path / "a.csv").read_text() == log_csv_text(result)
+
+
+def test_a_disturbed_runs_log_records_its_profile_seed_and_draws():
+    preset = get_preset("rectangle")
+    result = simulate(
+        preset.waypoints, start_pose=preset.start_pose, disturbance="experiment", seed=12
+    )
+    doc = json.loads(json.dumps(log_json_document(result)))
+    assert doc["seed"] == 12 and doc["disturbance"]["camera_rate_hz"] == 25.0
+    assert doc["drawn"] == result.drawn
+    rows = list(csv.DictReader(io.StringIO(log_csv_text(result))))
+    assert float(rows[-1]["true_x_mm"]) == float(f"{result.column('true_x_mm')[-1]:.12g}")
+    assert float(rows[-1]["true_x_mm"]) != float(rows[-1]["x_mm"])
