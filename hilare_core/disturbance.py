@@ -98,15 +98,17 @@ DRAWN_FIELDS = (
 
 PROFILES: dict[str, DisturbanceProfile] = {
     "ideal": DisturbanceProfile(),
+    # Fitted to Table 3 by benchmarks/calibrate_experiment.py; the bounds each value keeps
+    # within are in docs/experiment.md.
     "experiment": DisturbanceProfile(
-        start_position_sigma_mm=3.0,
+        start_position_sigma_mm=2.0,
         start_heading_sigma_rad=0.026,
-        wheel_diameter_sigma=0.01,
-        track_width_sigma=0.02,
-        slip_sigma=0.05,
-        step_loss_probability=0.01,
+        wheel_diameter_sigma=0.001,
+        track_width_sigma=0.005,
+        slip_sigma=0.03,
+        step_loss_probability=0.002,
         camera_rate_hz=25.0,
-        camera_noise_mm=0.1,
+        camera_noise_mm=0.035,
     ),
 }
 

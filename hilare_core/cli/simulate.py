@@ -5,40 +5,20 @@ from __future__ import annotations
 import argparse
 
 from hilare_core.cli.common import (
-    apply_assignments,
-    load_params_file,
-    parse_set_options,
+    add_disturbance_arguments,
+    add_run_arguments,
     print_json,
+    run_inputs,
 )
-from hilare_core.controller import ControllerParams
+from hilare_core.disturbance import get_disturbance, validate_seed
 from hilare_core.logs import write_log_csv, write_log_json
-from hilare_core.paths import load_waypoints
-from hilare_core.presets import get_preset
-from hilare_core.robot import RobotSpec
-from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, SimulationResult, simulate
+from hilare_core.simulate import SimulationResult, simulate
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("simulate", help="simulate one run and print its metrics")
-    source = parser.add_mutually_exclusive_group(required=True)
-    source.add_argument("--preset", metavar="NAME", help="a preset path (see `hilare presets`)")
-    source.add_argument("--waypoints", metavar="FILE", help="a waypoint file (.json or .csv)")
-    parser.add_argument(
-        "--start", nargs=3, type=float, metavar=("X", "Y", "THETA"), help="start pose [mm, mm, rad]"
-    )
-    parser.add_argument(
-        "--params", metavar="FILE", help='JSON {"params": {name: value}} (e.g. a tuned front point)'
-    )
-    parser.add_argument(
-        "--set", action="append", default=[], metavar="NAME=VALUE", help="set one parameter field"
-    )
-    parser.add_argument(
-        "--velocity-window",
-        type=float,
-        default=DEFAULT_VELOCITY_WINDOW_S,
-        metavar="S",
-        help="trailing window of the measured linear velocity [s] (default 0.05)",
-    )
+    add_run_arguments(parser)
+    add_disturbance_arguments(parser, default="ideal")
     parser.add_argument("--log-csv", metavar="PATH", help="write the 1 ms log as CSV")
     parser.add_argument("--log-json", metavar="PATH", help="write the 1 ms log as JSON")
     parser.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
@@ -46,22 +26,15 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.preset:
-        preset = get_preset(args.preset)
-        waypoints, start_pose = preset.waypoints, preset.start_pose
-    else:
-        waypoints, start_pose = load_waypoints(args.waypoints)
-    if args.start:
-        start_pose = tuple(args.start)
-    assignments = load_params_file(args.params) if args.params else {}
-    assignments.update(parse_set_options(args.set))
-    robot, params = apply_assignments(assignments, RobotSpec(), ControllerParams())
+    waypoints, start_pose, robot, params = run_inputs(args)
     result = simulate(
         waypoints,
         start_pose=start_pose,
         robot=robot,
         params=params,
         velocity_window_s=args.velocity_window,
+        disturbance=get_disturbance(args.disturbance, "--disturbance"),
+        seed=validate_seed(args.seed, "--seed"),
     )
     if args.log_csv:
         write_log_csv(result, args.log_csv)
@@ -90,5 +63,17 @@ def summary_text(result: SimulationResult) -> str:
             f"  travelled {m['distance_travelled_mm']:.1f} mm; steps right {m['steps_right']}, "
             f"left {m['steps_left']}; waypoints reached {len(m['waypoint_arrival_s'])} of "
             f"{m['n_waypoints'] - 1}",
+            *([] if result.disturbance.is_ideal else [_disturbed_text(result)]),
         ]
+    )
+
+
+def _disturbed_text(result: SimulationResult) -> str:
+    d = result.drawn_values
+    return (
+        f"  disturbed (seed {result.seed}): true start ({d['true_start_x_mm']:.2f}, "
+        f"{d['true_start_y_mm']:.2f}, {d['true_start_theta_rad']:.4f}), wheels "
+        f"{d['wheel_diameter_right_mm']:.3f} / {d['wheel_diameter_left_mm']:.3f} mm, track "
+        f"{d['track_width_mm']:.3f} mm; final odometry error "
+        f"{result.metrics['final_odometry_error_mm']:.2f} mm"
     )
