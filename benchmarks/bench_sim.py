@@ -70,16 +70,16 @@ def main() -> None:
 
     sets = table2_sets(1000, np.random.default_rng(1))
     seeds = run_seeds(0, len(sets))
-    ns_pair = {}
-    for profile in ("ideal", "experiment"):
-
-        def batch(profile=profile):
-            return simulate_batch(
+    ns_pair = {"ideal": np.inf, "experiment": np.inf}
+    for _ in range(3):  # alternate, so both see the same machine load
+        for profile in ns_pair:
+            start_time = time.perf_counter()
+            batch = simulate_batch(
                 waypoints, sets, start_pose=start, disturbance=profile, seeds=seeds
             )
-
-        total_ticks = float(np.sum(np.round(batch().metric("duration_s") * 1000)))
-        ns_pair[profile] = best_of(3, batch) / total_ticks * 1e9
+            elapsed = time.perf_counter() - start_time
+            total_ticks = float(np.sum(np.round(batch.metric("duration_s") * 1000)))
+            ns_pair[profile] = min(ns_pair[profile], elapsed / total_ticks * 1e9)
     ratio = ns_pair["experiment"] / ns_pair["ideal"]
     print(
         f"batched N=1000, disturbed by `experiment`: {ns_pair['experiment']:.2f} ns/tick/set "

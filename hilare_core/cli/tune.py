@@ -16,6 +16,7 @@ from pathlib import Path
 
 from hilare_core.cli.common import print_json
 from hilare_core.controller import ControllerParams
+from hilare_core.disturbance import get_disturbance
 from hilare_core.errors import require, require_finite
 from hilare_core.paths import load_waypoints
 from hilare_core.presets import get_preset
@@ -53,6 +54,19 @@ def register(subparsers) -> None:
         "--particles", type=int, default=50, metavar="N", help="swarm and front size (default 50)"
     )
     parser.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default 0)")
+    parser.add_argument(
+        "--disturbance",
+        default="ideal",
+        metavar="PROFILE",
+        help="tune for runs disturbed by this profile (ideal | experiment | FILE; default ideal)",
+    )
+    parser.add_argument(
+        "--monte-carlo",
+        type=int,
+        default=1,
+        metavar="K",
+        help="score each candidate by the mean of K disturbed runs, the same K seeds for all",
+    )
     parser.add_argument(
         "--velocity-metric",
         choices=VELOCITY_METRICS,
@@ -170,6 +184,12 @@ def run(args: argparse.Namespace) -> int:
         "--plot",
         "needs matplotlib: pip install 'hilare[plot]'",
     )
+    disturbance = get_disturbance(args.disturbance, "--disturbance")
+    require(
+        1 <= args.monte_carlo <= 1000,
+        "--monte-carlo",
+        f"must be in [1, 1000], got {args.monte_carlo}",
+    )
     objective_names = (CROSS_TRACK_METRIC, args.velocity_metric)
     weights, target = preference(objective_names, args.weights, args.target)
 
@@ -183,12 +203,20 @@ def run(args: argparse.Namespace) -> int:
         bounds=_bounds(args.bound),
         velocity_metric=args.velocity_metric,
         on_progress=_progress_bar(sys.stderr),
+        disturbance=disturbance,
+        monte_carlo=args.monte_carlo,
     )
     if sys.stderr.isatty():
         sys.stderr.write("\n")
 
     paper = evaluate_params(
-        paths, ControllerParams(), start_poses=start_poses, velocity_metric=args.velocity_metric
+        paths,
+        ControllerParams(),
+        start_poses=start_poses,
+        velocity_metric=args.velocity_metric,
+        disturbance=disturbance,
+        monte_carlo=args.monte_carlo,
+        seed=args.seed,
     )
     if paper is not None and result.front:
         paper.update(compare_to_front(result.front, paper["objectives"]))

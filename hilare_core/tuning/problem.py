@@ -16,6 +16,11 @@ arrives (checked for the robot, see `TuningProblem`), so such a run is dominated
 that arrives. Among runs that fail on one path, one that reached more waypoints dominates (the last
 term is below s), and runs that stopped at the same waypoint still compare by their errors,
 which leads the search out of a start where no run arrives.
+
+Robust tuning: with a disturbance profile and K Monte Carlo runs, each candidate is run K times
+per path with the same K seeds for every candidate (common random numbers), its objectives are
+the means over the K runs, and it counts as arriving only if all K runs arrive (u is then the
+mean over the K runs).
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ import numpy as np
 from pymoo.core.problem import Problem
 
 from hilare_core.controller import CONTROLLER_FIELDS, ControllerParams
+from hilare_core.disturbance import get_disturbance, run_seeds
 from hilare_core.errors import InputError, require, require_finite
 from hilare_core.paths import (
     MAX_COORDINATE_MM,
@@ -112,6 +118,9 @@ class TuningProblem(Problem):
         base: the controller whose untuned fields (v_r, d_T, ...) every run uses.
         robot: the robot; default the e-puck of Table 1.
         velocity_window_s: trailing window of the measured linear velocity [s].
+        disturbance: the profile of every run (as `simulate` takes it); default `ideal`.
+        monte_carlo: K, the runs per candidate and path; seed: the K runs' seeds are
+            `run_seeds(seed, K)`.
     """
 
     def __init__(
@@ -124,7 +133,20 @@ class TuningProblem(Problem):
         base: ControllerParams | None = None,
         robot: RobotSpec | None = None,
         velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S,
+        disturbance=None,
+        monte_carlo: int = 1,
+        seed: int = 0,
     ) -> None:
+        require(
+            isinstance(monte_carlo, (int, np.integer))
+            and not isinstance(monte_carlo, bool)
+            and 1 <= monte_carlo <= 1000,
+            "monte_carlo",
+            f"must be an integer in [1, 1000], got {monte_carlo!r}",
+        )
+        self.disturbance = get_disturbance(disturbance)
+        self.monte_carlo = int(monte_carlo)
+        self.run_seeds = run_seeds(seed, self.monte_carlo)
         require(
             isinstance(paths, Sequence) and len(paths) > 0,
             "paths",
@@ -194,7 +216,13 @@ class TuningProblem(Problem):
 
     def objectives(self, param_sets) -> np.ndarray:
         """(N, 2) objectives of N controllers (ControllerParams or (N, 10) rows), penalised for
-        runs that do not arrive (see the module docstring)."""
+        runs that do not arrive (see the module docstring); with K Monte Carlo runs, means over
+        the K runs of each."""
+        rows = np.array(
+            [p.as_array() if isinstance(p, ControllerParams) else p for p in param_sets],
+            dtype=np.float64,
+        )
+        k = self.monte_carlo
         per_path = []
         failed = False
         unreached_mm = 0.0
@@ -203,14 +231,19 @@ class TuningProblem(Problem):
         ):
             batch = simulate_batch(
                 waypoints,
-                param_sets,
+                np.repeat(rows, k, axis=0),  # candidate i's runs are rows i·K .. i·K + K - 1
                 start_pose=pose,
                 robot=self.robot,
                 velocity_window_s=self.velocity_window_s,
+                disturbance=self.disturbance,
+                seeds=self.run_seeds * len(rows),
             )
-            per_path.append(np.column_stack([batch.metric(m) for m in self.objective_names]))
-            failed = failed | (batch.metric("reached_goal") == 0.0)
-            unreached_mm = unreached_mm + unreached[np.sum(~np.isnan(batch.arrivals_s), axis=1)]
+            per_run = np.column_stack([batch.metric(m) for m in self.objective_names])
+            per_path.append(per_run.reshape(len(rows), k, 2).mean(axis=1))
+            missed = (batch.metric("reached_goal") == 0.0).reshape(len(rows), k)
+            failed = failed | missed.any(axis=1)
+            reached = np.sum(~np.isnan(batch.arrivals_s), axis=1)
+            unreached_mm = unreached_mm + unreached[reached].reshape(len(rows), k).mean(axis=1)
         F = np.mean(per_path, axis=0)
         tie_break = self._shortest_segment_mm * F[failed] / (1.0 + F[failed])
         F[failed] = UNREACHED_PENALTY + unreached_mm[failed, None] + tie_break

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 from moocore import is_nondominated
@@ -88,6 +88,8 @@ class TuningResult:
         algorithm, seed: as given.
         evaluations: simulations run.
         paths: the tuning paths as {"waypoints": [[x, y], ...], "start_pose": [x, y, θ]}.
+        robust: for a disturbed tuning, {"disturbance": {profile fields}, "monte_carlo": K,
+            "seeds": the K run seeds}; None for the ideal model.
     """
 
     front: list[dict]
@@ -98,9 +100,11 @@ class TuningResult:
     seed: int
     evaluations: int
     paths: list[dict]
+    robust: dict | None = None
 
     def as_dict(self) -> dict:
-        """The front.json document of `hilare tune --out`."""
+        """The front.json document of `hilare tune --out` (`robust` only for a disturbed
+        tuning)."""
         return {
             "front": self.front,
             "algorithm": self.algorithm,
@@ -109,6 +113,7 @@ class TuningResult:
             "paths": self.paths,
             "hypervolume": self.hypervolume,
             "reference_point": self.reference_point,
+            **({} if self.robust is None else {"robust": self.robust}),
         }
 
 
@@ -142,10 +147,21 @@ def evaluate_params(
     *,
     start_poses: list | None = None,
     velocity_metric: str = VELOCITY_METRICS[0],
+    disturbance=None,
+    monte_carlo: int = 1,
+    seed: int = 0,
 ) -> dict | None:
     """One parameter set scored as the tuning scores it (e.g. the paper's set, marked in the
     front plot like Fig. 6): a front-style point, or None if it misses the goal on a path."""
-    problem = TuningProblem(paths, start_poses, velocity_metric=velocity_metric, base=params)
+    problem = TuningProblem(
+        paths,
+        start_poses,
+        velocity_metric=velocity_metric,
+        base=params,
+        disturbance=disturbance,
+        monte_carlo=monte_carlo,
+        seed=seed,
+    )
     x = problem.decision_vector(params)
     F = problem.objectives(problem.controller_matrix(x))
     return None if F[0, 0] >= UNREACHED_PENALTY else problem.point(x, F[0])
@@ -173,6 +189,8 @@ def run_tuning(
     velocity_metric: str = "avg_linear_velocity_error_mm_s",
     on_progress: Callable[[TuningProgress], None] | None = None,
     cancel: threading.Event | None = None,
+    disturbance=None,
+    monte_carlo: int = 1,
 ) -> TuningResult:
     """Tune (k1, k2, k3, v_max, ω_max) for least cross-track and velocity error; paper §3.
 
@@ -189,6 +207,9 @@ def run_tuning(
             "avg_command_velocity_error_mm_s".
         on_progress: called after every iteration with a TuningProgress.
         cancel: when set, the run stops after the current iteration and returns what it has.
+        disturbance, monte_carlo: robust tuning (see `TuningProblem`): every candidate's
+            objectives are means over monte_carlo runs disturbed by the profile, with the same
+            seeds (from `seed`) for every candidate. evaluations counts candidates.
 
     Raises:
         InputError: naming the field, for an unknown algorithm, evaluations < particles, bad
@@ -202,7 +223,15 @@ def run_tuning(
     particles = _require_int("particles", particles, 4)
     evaluations = _require_int("evaluations", evaluations, particles)
     seed = _require_int("seed", seed, 0)
-    problem = TuningProblem(paths, start_poses, bounds=bounds, velocity_metric=velocity_metric)
+    problem = TuningProblem(
+        paths,
+        start_poses,
+        bounds=bounds,
+        velocity_metric=velocity_metric,
+        disturbance=disturbance,
+        monte_carlo=monte_carlo,
+        seed=seed,
+    )
     ref = reference_point(problem)
     solver = ALGORITHMS[algorithm](particles)
     cancelled = cancel is not None and cancel.is_set()
@@ -233,4 +262,11 @@ def run_tuning(
         seed=seed,
         evaluations=solver.evaluator.n_eval,
         paths=problem.path_documents(),
+        robust=None
+        if problem.disturbance.is_ideal and problem.monte_carlo == 1
+        else {
+            "disturbance": asdict(problem.disturbance),
+            "monte_carlo": problem.monte_carlo,
+            "seeds": problem.run_seeds,
+        },
     )

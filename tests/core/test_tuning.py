@@ -453,3 +453,64 @@ def test_cli_bad_input_exits_2_with_one_stderr_line(cli, argv):
     code, out, err = cli("tune", *argv)
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and err.startswith("error: ")
+
+
+# --- robust tuning -----------------------------------------------------------------------------
+
+
+def test_robust_objectives_are_means_over_the_same_k_disturbed_runs():
+    preset = get_preset("rectangle")
+    paths, poses = [L_PATH, preset.waypoints], [None, preset.start_pose]
+    problem = TuningProblem(paths, poses, disturbance="experiment", monte_carlo=3, seed=4)
+    candidates = [ControllerParams(), ControllerParams(k1=0.8, v_max_mm_s=60.0)]
+    F = problem.objectives(candidates + [candidates[0]])
+    for i, params in enumerate(candidates):
+        per_path = []
+        for waypoints, pose in zip(paths, poses, strict=True):
+            runs = [
+                simulate(
+                    waypoints, start_pose=pose, params=params, disturbance="experiment", seed=s
+                ).metrics
+                for s in problem.run_seeds
+            ]
+            assert all(run["reached_goal"] for run in runs)
+            per_path.append([np.mean([run[m] for run in runs]) for m in problem.objective_names])
+        np.testing.assert_allclose(F[i], np.mean(per_path, axis=0), rtol=1e-12)
+    assert np.array_equal(F[0], F[2])  # the same seeds for every candidate
+    ideal = TuningProblem(paths, poses).objectives(candidates)
+    assert not np.allclose(F[:2], ideal)
+
+
+def test_robust_tuning_records_its_profile_and_seeds(cli, tmp_path):
+    front_file = tmp_path / "front.json"
+    code, out, _ = cli(
+        "tune",
+        "--preset",
+        "rectangle",
+        "--evaluations",
+        "24",
+        "--particles",
+        "12",
+        "--disturbance",
+        "experiment",
+        "--monte-carlo",
+        "2",
+        "--out",
+        str(front_file),
+        "--json",
+    )
+    assert code == 0
+    printed = json.loads(out)
+    robust = json.loads(front_file.read_text())["robust"]
+    assert robust["monte_carlo"] == 2 and len(robust["seeds"]) == 2
+    assert robust["disturbance"]["camera_rate_hz"] == 25.0
+    problem = TuningProblem(
+        [get_preset("rectangle").waypoints],
+        [get_preset("rectangle").start_pose],
+        disturbance="experiment",
+        monte_carlo=2,
+    )
+    expected = problem.objectives([ControllerParams()])[0]
+    assert list(printed["paper_point"]["objectives"].values()) == expected.tolist()
+    code, _, err = cli("tune", "--monte-carlo", "0")
+    assert code == 2 and "--monte-carlo" in err
