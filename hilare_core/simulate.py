@@ -270,7 +270,7 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace, 
                 tx, ty, ttheta = x, y, theta
                 distance += abs(v) * dt
             k_before = -1  # the pose moved: the cross-track error changes
-        if k != k_before:
+        if k != k_before and (record or not camera):  # a camera measures its own frames
             cte = cross_track_error(
                 tx, ty, waypoints[k - 1, 0], waypoints[k - 1, 1], seg_ux[k], seg_uy[k], seg_len[k]
             )
