@@ -26,7 +26,7 @@ from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
 
 REQUIRED_COLUMNS = ("t_s", "x_mm", "y_mm")
 # Columns of this product's run log that give the metrics a trajectory alone cannot.
-LOG_COLUMNS = ("v_cmd_mm_s", "steps_right", "steps_left")
+LOG_COLUMNS = ("v_cmd_mm_s", "steps_right", "steps_left", "true_x_mm", "true_y_mm")
 # Columns only this product's run log has: a file with all of them is one of its logs.
 _RUN_LOG_MARKERS = ("omega_cmd_rad_s", "steps_right", "steps_left", "waypoint_index")
 MAX_SAMPLES = 5_000_000
@@ -64,7 +64,7 @@ class SampledScore:
 
     Attributes:
         metrics: the keys of `simulate(...).metrics` (METRIC_KEYS); a value the trajectory
-            cannot give (no commanded velocity, no step counts) is None.
+            cannot give (no commanded velocity, no step counts, no odometry) is None.
         waypoint_index: (n,) the waypoint each point is scored against (0 where unscored).
         cross_track_error_mm: (n,) [mm], NaN where unscored.
         measured_velocity_mm_s: (n,) displacement over the trailing window / window [mm/s],
@@ -314,6 +314,7 @@ def sampled_trajectory_metrics(
         "steps_right": None,
         "steps_left": None,
         "waypoint_arrival_s": [float(t_s[i] - t_s[0]) for i in passed_at[1:] if i >= 0],
+        "final_odometry_error_mm": None,
     }
     return SampledScore(
         metrics={key: metrics[key] for key in METRIC_KEYS},
@@ -353,10 +354,16 @@ def evaluate_trajectory(
 
     The result's per-point arrays include the start pose as point 0 when given. Where the
     trajectory has the run log's v_cmd_mm_s / steps_* columns, the command velocity error and
-    the step counts are filled in from them.
+    the step counts are filled in from them. Where it has the run log's true_x_mm / true_y_mm,
+    the metrics are measured on that true pose, as the simulator's are, and x_mm / y_mm (the
+    robot's estimate) give the final odometry error.
     """
     params = params or ControllerParams()
     t_s, xy = trajectory.t_s, trajectory.xy_mm
+    has_true = "true_x_mm" in trajectory.extra and "true_y_mm" in trajectory.extra
+    if has_true:
+        xy = np.column_stack([trajectory.extra["true_x_mm"], trajectory.extra["true_y_mm"]])
+    measured = xy
     offset = 0
     if start_pose is not None:
         pose = validate_start_pose(start_pose)
@@ -388,6 +395,9 @@ def evaluate_trajectory(
         if name in trajectory.extra:
             last = trajectory.extra[name][rows]
             metrics[name] = int(round(last[-1])) if len(last) else 0
+    if has_true:
+        gap = trajectory.xy_mm[rows] - measured[rows]
+        metrics["final_odometry_error_mm"] = float(np.hypot(*gap[-1])) if len(gap) else 0.0
     return SampledScore(
         metrics=metrics,
         waypoint_index=score.waypoint_index,

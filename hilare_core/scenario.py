@@ -1,11 +1,12 @@
 """Scenario files: a whole setup as one JSON document (docs/scenarios.md).
 
 A scenario holds the path (waypoints, start pose), the platform (bounds, obstacles), the robot
-and controller parameters and the velocity window, under a `format_version`. Every key but
+and controller parameters, the disturbance profile and seed, and the velocity window, under a
+`format_version`. Every key but
 `format_version` and `waypoints` is optional and defaults to what `hilare simulate` uses; an
 unknown key or field, or a newer format version, is an InputError naming it.
 
-To add a key (a controller name, a disturbance profile, a seed): give Scenario a field with a
+To add a key (e.g. a controller name): give Scenario a field with a
 default, parse it in `_KEYS` / `parse_scenario` and write it in `scenario_document`. Files
 without the key keep loading, so the format version stays 1 while the new key is optional.
 """
@@ -19,6 +20,13 @@ from pathlib import Path
 import numpy as np
 
 from hilare_core.controller import ControllerParams
+from hilare_core.disturbance import (
+    PROFILES,
+    DisturbanceProfile,
+    disturbance_from_mapping,
+    get_disturbance,
+    validate_seed,
+)
 from hilare_core.errors import InputError, require, require_finite
 from hilare_core.logs import write_atomic
 from hilare_core.maps import ObstacleMap, parse_map
@@ -38,6 +46,8 @@ _KEYS = (
     "start_pose",
     "params",
     "robot",
+    "disturbance",
+    "seed",
     "velocity_window_s",
 )
 
@@ -52,6 +62,7 @@ class Scenario:
         map: the platform's bounds and obstacles [mm], or None (the default platform, no
             obstacles).
         params: controller gains and limits; robot: the robot (Table 1).
+        disturbance: the error sources of the run (`ideal` by default); seed: its seed.
         velocity_window_s: trailing window of the measured linear velocity [s].
         name, description: free text.
     """
@@ -61,6 +72,8 @@ class Scenario:
     map: ObstacleMap | None = None
     params: ControllerParams = field(default_factory=ControllerParams)
     robot: RobotSpec = field(default_factory=RobotSpec)
+    disturbance: DisturbanceProfile = field(default_factory=DisturbanceProfile)
+    seed: int = 0
     velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S
     name: str = ""
     description: str = ""
@@ -74,19 +87,23 @@ class Scenario:
         window = require_finite("velocity_window_s", self.velocity_window_s)
         require(window > 0, "velocity_window_s", f"must be > 0, got {window}")
         object.__setattr__(self, "velocity_window_s", window)
+        object.__setattr__(self, "disturbance", get_disturbance(self.disturbance))
+        object.__setattr__(self, "seed", validate_seed(self.seed))
 
     def resolved_start_pose(self) -> tuple[float, float, float]:
         """The start pose, or waypoint 0 facing waypoint 1 when none is set."""
         return default_start_pose(self.waypoints) if self.start_pose is None else self.start_pose
 
     def simulate(self) -> SimulationResult:
-        """Run the scenario (`simulate` with its path, robot, params and window)."""
+        """Run the scenario (`simulate` with its path, robot, params, disturbance and window)."""
         return simulate(
             self.waypoints,
             start_pose=self.resolved_start_pose(),
             robot=self.robot,
             params=self.params,
             velocity_window_s=self.velocity_window_s,
+            disturbance=self.disturbance,
+            seed=self.seed,
         )
 
     @classmethod
@@ -97,13 +114,16 @@ class Scenario:
         name: str = "",
         description: str = "",
     ) -> Scenario:
-        """The scenario that reproduces a run: its path, start pose, robot, params, window."""
+        """The scenario that reproduces a run: path, start pose, robot, params, disturbance,
+        seed, window."""
         return cls(
             waypoints=result.waypoints,
             start_pose=result.start_pose,
             map=obstacle_map,
             params=result.params,
             robot=result.robot,
+            disturbance=result.disturbance,
+            seed=result.seed,
             velocity_window_s=result.velocity_window_s,
             name=name,
             description=description,
@@ -134,6 +154,8 @@ def parse_scenario(data, prefix: str = "") -> Scenario:
         map=obstacle_map,
         params=_parse_fields(data.get("params", {}), ControllerParams(), f"{dot}params"),
         robot=_parse_fields(data.get("robot", {}), RobotSpec(), f"{dot}robot"),
+        disturbance=_parse_disturbance(data.get("disturbance", "ideal"), f"{dot}disturbance"),
+        seed=validate_seed(data.get("seed", 0), f"{dot}seed"),
         velocity_window_s=require_finite(
             f"{dot}velocity_window_s", data.get("velocity_window_s", DEFAULT_VELOCITY_WINDOW_S)
         ),
@@ -169,6 +191,15 @@ def _parse_fields(values, default, name: str):
         raise InputError(f"{name}.{exc.field}", exc.rule) from None
 
 
+def _parse_disturbance(value, name: str) -> DisturbanceProfile:
+    """A profile by name or as an object of its fields (a scenario never names a file)."""
+    if isinstance(value, dict):
+        return disturbance_from_mapping(value, name)
+    require(isinstance(value, str), name, "must be a profile name or an object of its fields")
+    require(value in PROFILES, name, f"unknown profile {value!r}; profiles: {', '.join(PROFILES)}")
+    return PROFILES[value]
+
+
 def _text(value, name: str) -> str:
     require(isinstance(value, str), name, f"must be a string, got {value!r}")
     return value
@@ -188,6 +219,8 @@ def scenario_document(scenario: Scenario) -> dict:
         document["start_pose"] = list(scenario.start_pose)
     document["params"] = asdict(scenario.params)
     document["robot"] = asdict(scenario.robot)
+    document["disturbance"] = asdict(scenario.disturbance)
+    document["seed"] = scenario.seed
     document["velocity_window_s"] = scenario.velocity_window_s
     return document
 

@@ -8,8 +8,12 @@ from dataclasses import replace
 from pathlib import Path
 
 from hilare_core.controller import CONTROLLER_FIELDS, ControllerParams
+from hilare_core.disturbance import MAX_SEED, PROFILES, get_disturbance, validate_seed
 from hilare_core.errors import InputError, require, require_finite
+from hilare_core.paths import load_waypoints
+from hilare_core.presets import preset_scenario
 from hilare_core.robot import ROBOT_FIELDS, RobotSpec
+from hilare_core.scenario import Scenario, load_scenario
 
 PARAMETER_FIELDS = CONTROLLER_FIELDS + ROBOT_FIELDS
 
@@ -56,3 +60,74 @@ def load_params_file(path: str) -> dict[str, float]:
         data = data["params"]
     require(isinstance(data, dict), "--params", f"{path} must hold a JSON object of parameters")
     return {str(k): require_finite(str(k), v) for k, v in data.items()}
+
+
+def add_run_arguments(parser) -> None:
+    """The options that say what to run: path or scenario, start pose, parameters, window."""
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--preset", metavar="NAME", help="a preset path (see `hilare presets`)")
+    source.add_argument("--waypoints", metavar="FILE", help="a waypoint file (.json or .csv)")
+    source.add_argument(
+        "--scenario", metavar="FILE", help="a scenario file (.json); the options below override it"
+    )
+    parser.add_argument(
+        "--start", nargs=3, type=float, metavar=("X", "Y", "THETA"), help="start pose [mm, mm, rad]"
+    )
+    parser.add_argument(
+        "--params", metavar="FILE", help='JSON {"params": {name: value}} (e.g. a tuned front point)'
+    )
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="NAME=VALUE", help="set one parameter field"
+    )
+    parser.add_argument(
+        "--velocity-window",
+        type=float,
+        metavar="S",
+        help="trailing window of the measured linear velocity [s] (default 0.05)",
+    )
+
+
+def add_disturbance_arguments(parser, default: str | None) -> None:
+    """--disturbance PROFILE and --seed N; with default None both keep the scenario's."""
+    keep = default is None
+    profile_default = "the scenario's, else ideal" if keep else default
+    seed_default = "the scenario's, else 0" if keep else "0"
+    parser.add_argument(
+        "--disturbance",
+        default=default,
+        metavar="PROFILE",
+        help=f"{' | '.join(PROFILES)} | a JSON file of profile fields (default {profile_default})",
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=None if keep else 0,
+        metavar="N",
+        help=f"seed, 0..{MAX_SEED} (default {seed_default})",
+    )
+
+
+def run_scenario(args) -> Scenario:
+    """The scenario of --preset, --scenario or --waypoints with the other options applied."""
+    if args.preset:
+        scenario = preset_scenario(args.preset)
+    elif args.scenario:
+        scenario = load_scenario(args.scenario)
+    else:
+        waypoints, start_pose = load_waypoints(args.waypoints)
+        scenario = Scenario(waypoints=waypoints, start_pose=start_pose)
+    changes: dict = {}
+    if args.start:
+        changes["start_pose"] = tuple(args.start)
+    if args.velocity_window is not None:
+        changes["velocity_window_s"] = args.velocity_window
+    if getattr(args, "disturbance", None) is not None:
+        changes["disturbance"] = get_disturbance(args.disturbance, "--disturbance")
+    if getattr(args, "seed", None) is not None:
+        changes["seed"] = validate_seed(args.seed, "--seed")
+    assignments = load_params_file(args.params) if args.params else {}
+    assignments.update(parse_set_options(args.set))
+    changes["robot"], changes["params"] = apply_assignments(
+        assignments, scenario.robot, scenario.params
+    )
+    return replace(scenario, **changes)

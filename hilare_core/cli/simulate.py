@@ -3,45 +3,23 @@
 from __future__ import annotations
 
 import argparse
-from dataclasses import replace
 
 from hilare_core.cli.common import (
-    apply_assignments,
-    load_params_file,
-    parse_set_options,
+    add_disturbance_arguments,
+    add_run_arguments,
     print_json,
+    run_scenario,
 )
 from hilare_core.logs import write_log_csv, write_log_json
 from hilare_core.mcap_log import write_log_mcap
-from hilare_core.paths import load_waypoints
-from hilare_core.presets import preset_scenario
-from hilare_core.scenario import Scenario, load_scenario, save_scenario
+from hilare_core.scenario import Scenario, save_scenario
 from hilare_core.simulate import SimulationResult
 
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("simulate", help="simulate one run and print its metrics")
-    source = parser.add_mutually_exclusive_group(required=True)
-    source.add_argument("--preset", metavar="NAME", help="a preset path (see `hilare presets`)")
-    source.add_argument("--waypoints", metavar="FILE", help="a waypoint file (.json or .csv)")
-    source.add_argument(
-        "--scenario", metavar="FILE", help="a scenario file (.json); the options below override it"
-    )
-    parser.add_argument(
-        "--start", nargs=3, type=float, metavar=("X", "Y", "THETA"), help="start pose [mm, mm, rad]"
-    )
-    parser.add_argument(
-        "--params", metavar="FILE", help='JSON {"params": {name: value}} (e.g. a tuned front point)'
-    )
-    parser.add_argument(
-        "--set", action="append", default=[], metavar="NAME=VALUE", help="set one parameter field"
-    )
-    parser.add_argument(
-        "--velocity-window",
-        type=float,
-        metavar="S",
-        help="trailing window of the measured linear velocity [s] (default 0.05)",
-    )
+    add_run_arguments(parser)
+    add_disturbance_arguments(parser, default=None)
     parser.add_argument("--log-csv", metavar="PATH", help="write the 1 ms log as CSV")
     parser.add_argument("--log-json", metavar="PATH", help="write the 1 ms log as JSON")
     parser.add_argument(
@@ -55,18 +33,7 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    scenario = _source_scenario(args)
-    changes = {}
-    if args.start:
-        changes["start_pose"] = tuple(args.start)
-    if args.velocity_window is not None:
-        changes["velocity_window_s"] = args.velocity_window
-    assignments = load_params_file(args.params) if args.params else {}
-    assignments.update(parse_set_options(args.set))
-    changes["robot"], changes["params"] = apply_assignments(
-        assignments, scenario.robot, scenario.params
-    )
-    scenario = replace(scenario, **changes)
+    scenario = run_scenario(args)
     result = scenario.simulate()
     if args.log_csv:
         write_log_csv(result, args.log_csv)
@@ -86,16 +53,6 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _source_scenario(args: argparse.Namespace) -> Scenario:
-    """The scenario of --preset, --scenario or --waypoints (the defaults for the rest)."""
-    if args.preset:
-        return preset_scenario(args.preset)
-    if args.scenario:
-        return load_scenario(args.scenario)
-    waypoints, start_pose = load_waypoints(args.waypoints)
-    return Scenario(waypoints=waypoints, start_pose=start_pose)
-
-
 def summary_text(result: SimulationResult) -> str:
     """A readable summary of a run's metrics."""
     m = result.metrics
@@ -112,5 +69,17 @@ def summary_text(result: SimulationResult) -> str:
             f"  travelled {m['distance_travelled_mm']:.1f} mm; steps right {m['steps_right']}, "
             f"left {m['steps_left']}; waypoints reached {len(m['waypoint_arrival_s'])} of "
             f"{m['n_waypoints'] - 1}",
+            *([] if result.disturbance.is_ideal else [_disturbed_text(result)]),
         ]
+    )
+
+
+def _disturbed_text(result: SimulationResult) -> str:
+    d = result.drawn_values
+    return (
+        f"  disturbed (seed {result.seed}): true start ({d['true_start_x_mm']:.2f}, "
+        f"{d['true_start_y_mm']:.2f}, {d['true_start_theta_rad']:.4f}), wheels "
+        f"{d['wheel_diameter_right_mm']:.3f} / {d['wheel_diameter_left_mm']:.3f} mm, track "
+        f"{d['track_width_mm']:.3f} mm; final odometry error "
+        f"{result.metrics['final_odometry_error_mm']:.2f} mm"
     )

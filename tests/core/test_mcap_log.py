@@ -64,6 +64,7 @@ def test_channels_schemas_and_counts(rectangle_run):
     }  # fmt: skip
     assert channels == {
         "/pose/estimated": (POSE_SCHEMA, "protobuf", n),
+        "/pose/true": (POSE_SCHEMA, "protobuf", n),
         "/scene/path": (SCENE_SCHEMA, "protobuf", 1),
         "/scene/target": (SCENE_SCHEMA, "protobuf", switches),
         "/velocity": ("hilare.Velocity", "json", n),
@@ -90,6 +91,22 @@ def test_poses_equal_the_csv_log_in_metres_and_quaternions(rectangle_run):
     np.testing.assert_allclose(np.sin(heading), np.sin(log["theta_rad"]), atol=1e-9)
     stamp = poses[-1][1].timestamp
     assert stamp.seconds * 10**9 + stamp.nanos == times[-1]
+
+
+def test_a_disturbed_runs_true_pose_is_its_own_channel(tmp_path):
+    csv_path, mcap_path = tmp_path / "run.csv", tmp_path / "run.mcap"
+    code = run(
+        ["simulate", "--preset", "rectangle", "--disturbance", "experiment", "--seed", "3",
+         "--log-csv", str(csv_path), "--log-mcap", str(mcap_path), "--json"]
+    )  # fmt: skip
+    assert code == 0
+    log = _read_csv(csv_path)
+    true = _messages(mcap_path, "/pose/true")
+    x = np.array([p.pose.position.x for _, p in true]) * 1000
+    y = np.array([p.pose.position.y for _, p in true]) * 1000
+    np.testing.assert_allclose(x, log["true_x_mm"], rtol=1e-11, atol=1e-9)
+    np.testing.assert_allclose(y, log["true_y_mm"], rtol=1e-11, atol=1e-9)
+    assert np.max(np.hypot(log["true_x_mm"] - log["x_mm"], log["true_y_mm"] - log["y_mm"])) > 1.0
 
 
 def test_velocities_and_errors_are_the_logs_numbers(rectangle_run):
@@ -158,7 +175,7 @@ def test_a_planned_run_draws_its_obstacles(cli, tmp_path):
     assert sorted(round(c.size.x, 6) for c in obstacles.cylinders) == [0.14, 0.16]
     with open(path, "rb") as handle:
         topics = {c.topic for c in make_reader(handle).get_summary().channels.values()}
-    assert "/pose/true" not in topics and "/pose/estimated" in topics
+    assert {"/pose/true", "/pose/estimated"} <= topics
 
 
 def test_a_run_cut_before_the_velocity_window_has_no_measured_velocity(tmp_path):

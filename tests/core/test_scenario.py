@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from hilare_core.controller import ControllerParams
+from hilare_core.disturbance import DisturbanceProfile
 from hilare_core.errors import InputError
 from hilare_core.maps import parse_map
 from hilare_core.planner import plan_path
@@ -36,6 +37,8 @@ DOCUMENT = {
     "start_pose": [100.0, 110.0, 0.1],
     "params": {**ControllerParams().__dict__, "k1": 0.5, "v_max_mm_s": 60.0},
     "robot": {**RobotSpec().__dict__, "track_width_mm": 56.0},
+    "disturbance": {**DisturbanceProfile().__dict__, "slip_sigma": 0.02, "camera_rate_hz": 25.0},
+    "seed": 11,
     "velocity_window_s": 0.1,
 }
 
@@ -49,6 +52,8 @@ def test_round_trip_scenario_run_scenario():
         params=ControllerParams(k1=0.5, v_max_mm_s=60),
         robot=RobotSpec(track_width_mm=56),
         velocity_window_s=0.1,
+        disturbance=DisturbanceProfile(slip_sigma=0.02, camera_rate_hz=25.0),
+        seed=11,
     )
     assert result.metrics == expected.metrics and result.metrics["reached_goal"]
     again = Scenario.from_result(result, scenario.map, scenario.name, scenario.description)
@@ -122,6 +127,10 @@ def _with(**changes):
         (_with(velocity_window_s="wide"), "velocity_window_s", "must be a number"),
         (_with(velocity_window_s=-1), "velocity_window_s", "must be > 0"),
         (_with(name=5), "name", "must be a string"),
+        (_with(disturbance="bumpy"), "disturbance", "unknown profile 'bumpy'"),
+        (_with(disturbance={"slip": 0.1}), "disturbance.slip", "unknown field"),
+        (_with(disturbance={"slip_sigma": -0.1}), "disturbance.slip_sigma", "must be"),
+        (_with(seed=-1), "seed", "must be in [0, 2^63 - 1]"),
     ],
 )
 def test_a_wrong_key_or_version_names_it(document, field, words):
