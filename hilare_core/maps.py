@@ -145,7 +145,7 @@ def parse_map(data: dict, field: str = "") -> ObstacleMap:
             "unknown key; a map has only bounds and obstacles",
         )
     require("bounds" in data, f"{prefix}bounds", "is required: [xmin, ymin, xmax, ymax] in mm")
-    bounds = _parse_bounds(data["bounds"], f"{prefix}bounds")
+    bounds = parse_bounds(data["bounds"], f"{prefix}bounds")
     items = data.get("obstacles", [])
     require(isinstance(items, list), f"{prefix}obstacles", "must be a list of obstacles")
     require(
@@ -187,7 +187,8 @@ def _parse_numbers(value, count: int, field: str, shape: str) -> list[float]:
     return numbers
 
 
-def _parse_bounds(value, field: str) -> tuple[float, float, float, float]:
+def parse_bounds(value, field: str) -> tuple[float, float, float, float]:
+    """(xmin, ymin, xmax, ymax) [mm] from a list of 4 numbers, or InputError naming field."""
     xmin, ymin, xmax, ymax = _parse_numbers(value, 4, field, "[xmin, ymin, xmax, ymax] in mm")
     require(xmin < xmax, field, f"needs xmin < xmax, got {xmin:g} and {xmax:g}")
     require(ymin < ymax, field, f"needs ymin < ymax, got {ymin:g} and {ymax:g}")

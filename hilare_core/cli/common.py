@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import json
 import sys
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
 from hilare_core.controller import CONTROLLER_FIELDS, ControllerParams
 from hilare_core.errors import InputError, require, require_finite
+from hilare_core.logs import write_atomic
 from hilare_core.robot import ROBOT_FIELDS, RobotSpec
 
 PARAMETER_FIELDS = CONTROLLER_FIELDS + ROBOT_FIELDS
@@ -17,6 +19,14 @@ PARAMETER_FIELDS = CONTROLLER_FIELDS + ROBOT_FIELDS
 def print_json(document) -> None:
     """One JSON object on stdout."""
     sys.stdout.write(json.dumps(document) + "\n")
+
+
+def write_document(option: str, path: str, document: dict) -> None:
+    """Write one JSON object to path; a path that cannot be written blames `option`."""
+    try:
+        write_atomic(path, json.dumps(document) + "\n")
+    except OSError as exc:
+        raise InputError(option, f"cannot write {path} ({exc.strerror})") from None
 
 
 def apply_assignments(
@@ -56,3 +66,35 @@ def load_params_file(path: str) -> dict[str, float]:
         data = data["params"]
     require(isinstance(data, dict), "--params", f"{path} must hold a JSON object of parameters")
     return {str(k): require_finite(str(k), v) for k, v in data.items()}
+
+
+def add_spacing_options(parser) -> None:
+    """--spacing-mm and --tolerance-mm of the commands that turn a drawn line into waypoints."""
+    from hilare_core.strokes import DEFAULT_SPACING_MM, DEFAULT_TOLERANCE_MM
+
+    parser.add_argument(
+        "--spacing-mm",
+        type=float,
+        default=DEFAULT_SPACING_MM,
+        metavar="MM",
+        help=f"longest gap between waypoints [mm] (default {DEFAULT_SPACING_MM:g})",
+    )
+    parser.add_argument(
+        "--tolerance-mm",
+        type=float,
+        default=DEFAULT_TOLERANCE_MM,
+        metavar="MM",
+        help=f"simplification tolerance [mm] (default {DEFAULT_TOLERANCE_MM:g})",
+    )
+
+
+@contextmanager
+def options_named(options: dict[str, str]):
+    """Re-raise an InputError about a function argument as one about its command-line option."""
+    try:
+        yield
+    except InputError as exc:
+        field = exc.field.split("[")[0]
+        if field in options:
+            raise InputError(options[field], exc.rule) from None
+        raise

@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 
-from hilare_core.cli.common import print_json
+from hilare_core.cli.common import print_json, write_document
 from hilare_core.errors import InputError
-from hilare_core.logs import write_atomic
 from hilare_core.maps import EPUCK_RADIUS_MM, load_map
 from hilare_core.paths import default_start_pose, waypoints_document
 from hilare_core.planner import DEFAULT_MARGIN_MM, plan_path
@@ -82,10 +80,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         document = waypoints_document(result.waypoints, default_start_pose(result.waypoints))
         document["map"] = obstacle_map.as_dict()
-        try:
-            write_atomic(args.out, json.dumps(document) + "\n")
-        except OSError as exc:
-            raise InputError("--out", f"cannot write {args.out} ({exc.strerror})") from None
+        write_document("--out", args.out, document)
     if args.json:
         print_json(result.as_dict())
         return 0

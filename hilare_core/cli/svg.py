@@ -1,0 +1,66 @@
+"""`hilare svg FILE`: an SVG drawing's path as a waypoint file fitted to the platform."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from hilare_core.cli.common import add_spacing_options, options_named, write_document
+from hilare_core.errors import InputError
+from hilare_core.metrics import path_length_mm
+from hilare_core.paths import default_start_pose, waypoints_document
+from hilare_core.svg import DEFAULT_BOUNDS_MM, DEFAULT_MARGIN_MM, svg_waypoints
+
+_OPTIONS = {
+    "bounds": "--bounds",
+    "margin_mm": "--margin-mm",
+    "spacing_mm": "--spacing-mm",
+    "tolerance_mm": "--tolerance-mm",
+}
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("svg", help="follow an SVG drawing's path")
+    parser.add_argument("file", metavar="FILE", help="the SVG file")
+    parser.add_argument(
+        "--bounds",
+        nargs=4,
+        type=float,
+        default=DEFAULT_BOUNDS_MM,
+        metavar=("XMIN", "YMIN", "XMAX", "YMAX"),
+        help="platform to fit the drawing in [mm] (default 0 0 1000 1500)",
+    )
+    parser.add_argument(
+        "--margin-mm",
+        type=float,
+        default=DEFAULT_MARGIN_MM,
+        metavar="MM",
+        help=f"free border inside the bounds [mm] (default {DEFAULT_MARGIN_MM:g})",
+    )
+    parser.add_argument(
+        "--all-paths", action="store_true", help="join every path (default: the first only)"
+    )
+    add_spacing_options(parser)
+    parser.add_argument(
+        "--out", required=True, metavar="FILE", help="the waypoint file to write (JSON)"
+    )
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        text = Path(args.file).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(args.file, f"cannot be read ({exc.__class__.__name__})") from None
+    with options_named({**_OPTIONS, "svg": args.file}):
+        waypoints = svg_waypoints(
+            text,
+            bounds=args.bounds,
+            margin_mm=args.margin_mm,
+            all_paths=args.all_paths,
+            spacing_mm=args.spacing_mm,
+            tolerance_mm=args.tolerance_mm,
+        )
+    write_document("--out", args.out, waypoints_document(waypoints, default_start_pose(waypoints)))
+    print(f"{len(waypoints)} waypoints, {path_length_mm(waypoints):.1f} mm; wrote {args.out}")
+    return 0
