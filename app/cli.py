@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Sequence
 
-from hilare_core.cli import run
+from hilare_core.cli import main as core_main
 
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Console-script entry point."""
-    sys.exit(run(argv, extra_subcommands=("app.serve_cli",)))
+    core_main(argv, extra_subcommands=("app.serve_cli",))

@@ -45,6 +45,12 @@ class ControllerParams:
             require(value >= 0, name, f"must be >= 0, got {value}")
         require(self.v_r_mm_s > 0, "v_r_mm_s", f"must be > 0, got {self.v_r_mm_s}")
         require(self.d_t_mm > 0, "d_t_mm", f"must be > 0, got {self.d_t_mm}")
+        # Before the v_min <= v_max check, so that a bad v_max is blamed on v_max itself.
+        require(
+            self.v_max_mm_s > 0,
+            "v_max_mm_s",
+            f"must be > 0 (the robot drives forward), got {self.v_max_mm_s}",
+        )
         require(
             self.v_min_mm_s <= self.v_max_mm_s,
             "v_min_mm_s",

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from fastapi import APIRouter
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, StrictFloat, StrictInt
 
 from app.errors import ERROR_RESPONSES
 from hilare_core.maps import parse_map
@@ -41,11 +41,13 @@ class PlanRequest(BaseModel):
         description='{"bounds": [xmin, ymin, xmax, ymax], "obstacles": [{"polygon": [[x, y], '
         '...]} | {"circle": [x, y, r]}]} [mm]'
     )
-    start: tuple[float, float] = Field(description="[x_mm, y_mm]")
-    goal: tuple[float, float] = Field(description="[x_mm, y_mm]")
-    samples: int | None = Field(None, description="roadmap samples (default 1000)")
-    seed: int | None = Field(None, description="sampling seed (default 0)")
-    margin_mm: float | None = Field(None, description="clearance beyond the robot radius [mm]")
+    start: tuple[StrictFloat, StrictFloat] = Field(description="[x_mm, y_mm]")
+    goal: tuple[StrictFloat, StrictFloat] = Field(description="[x_mm, y_mm]")
+    samples: StrictInt | None = Field(None, description="roadmap samples (default 1000)")
+    seed: StrictInt | None = Field(None, description="sampling seed (default 0)")
+    margin_mm: StrictFloat | None = Field(
+        None, description="clearance beyond the robot radius [mm]"
+    )
 
 
 class PlanResponse(BaseModel):

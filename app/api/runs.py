@@ -6,7 +6,7 @@ from typing import Any, Literal
 
 from fastapi import APIRouter, Depends, Query, Response
 from fastapi.responses import FileResponse
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat
 
 from app.api import run_manager
 from app.errors import ERROR_RESPONSES
@@ -37,23 +37,23 @@ class RunRequest(BaseModel):
         },
     )
 
-    waypoints: list[tuple[float, float]] | None = Field(
+    waypoints: list[tuple[StrictFloat, StrictFloat]] | None = Field(
         None, description="[[x_mm, y_mm], ...]; waypoint 0 is the start. Or give `preset`."
     )
     preset: str | None = Field(None, description="a preset name (GET /api/presets)")
-    start_pose: tuple[float, float, float] | None = Field(
+    start_pose: tuple[StrictFloat, StrictFloat, StrictFloat] | None = Field(
         None,
         description="[x_mm, y_mm, theta_rad]; default the preset's, or waypoint 0 facing 1",
     )
-    params: dict[str, float] = Field(
+    params: dict[str, StrictFloat] = Field(
         default_factory=dict,
         description="controller and robot fields by name, as `hilare simulate --set NAME=VALUE`",
     )
-    velocity_window_s: float = Field(
+    velocity_window_s: StrictFloat = Field(
         DEFAULT_VELOCITY_WINDOW_S, description="trailing window of the measured velocity [s]"
     )
-    realtime: bool = Field(False, description="play back at `speed` × real time")
-    speed: float = Field(
+    realtime: StrictBool = Field(False, description="play back at `speed` × real time")
+    speed: StrictFloat = Field(
         1.0,
         description="× real time for realtime runs",
         json_schema_extra={"minimum": MIN_SPEED, "maximum": MAX_SPEED},

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from fastapi import APIRouter, Request
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, StrictFloat
 
 from app.errors import ERROR_RESPONSES
 from app.scene.model import DEFAULT_BOUNDS, SceneModel
@@ -29,17 +29,17 @@ class Scene(BaseModel):
         },
     )
 
-    waypoints: list[tuple[float, float]] = Field(
+    waypoints: list[tuple[StrictFloat, StrictFloat]] = Field(
         description="[[x_mm, y_mm], ...]; waypoint 0 is the start (any number while editing)"
     )
-    start_pose: tuple[float, float, float] | None = Field(
+    start_pose: tuple[StrictFloat, StrictFloat, StrictFloat] | None = Field(
         None, description="[x_mm, y_mm, theta_rad]; null: waypoint 0 facing waypoint 1"
     )
     obstacles: list[dict] = Field(
         default_factory=list,
         description='[{"polygon": [[x, y], ...]} | {"circle": [x, y, r]}] [mm], within bounds',
     )
-    bounds: tuple[float, float, float, float] = Field(
+    bounds: tuple[StrictFloat, StrictFloat, StrictFloat, StrictFloat] = Field(
         DEFAULT_BOUNDS, description="the platform [xmin, ymin, xmax, ymax] [mm]"
     )
 

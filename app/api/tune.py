@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Literal
 
 from fastapi import APIRouter, Depends, Query, Response
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, StrictFloat, StrictInt
 
 from app.api import tune_manager
 from app.errors import ERROR_RESPONSES
@@ -30,19 +30,23 @@ class TuneRequest(BaseModel):
         },
     )
 
-    waypoints: list[tuple[float, float]] | None = Field(None, description="[[x_mm, y_mm], ...]")
+    waypoints: list[tuple[StrictFloat, StrictFloat]] | None = Field(
+        None, description="[[x_mm, y_mm], ...]"
+    )
     preset: str | None = Field(None, description="a preset name (GET /api/presets)")
-    start_pose: tuple[float, float, float] | None = Field(
+    start_pose: tuple[StrictFloat, StrictFloat, StrictFloat] | None = Field(
         None, description="[x_mm, y_mm, theta_rad]"
     )
     algorithm: str | None = Field(
         None, description=f"mopso, nsga2 or mopso_cd; {_default('algorithm')}"
     )
-    evaluations: int | None = Field(
+    evaluations: StrictInt | None = Field(
         None, description=f"simulation budget; {_default('evaluations')}"
     )
-    particles: int | None = Field(None, description=f"population size; {_default('particles')}")
-    seed: int | None = Field(None, description=_default("seed"))
+    particles: StrictInt | None = Field(
+        None, description=f"population size; {_default('particles')}"
+    )
+    seed: StrictInt | None = Field(None, description=_default("seed"))
     velocity_metric: str | None = Field(
         None, description=f"second objective; {_default('velocity_metric')}"
     )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -48,6 +49,14 @@ def run(argv: Sequence[str] | None, extra_subcommands: Sequence[str] = ()) -> in
         return 2
 
 
-def main(argv: Sequence[str] | None = None) -> None:
-    """Console-script entry point."""
-    sys.exit(run(argv))
+def main(argv: Sequence[str] | None = None, extra_subcommands: Sequence[str] = ()) -> None:
+    """Console-script entry point. A reader that goes away (`hilare presets so | head`) ends the
+    command quietly with 141 (128 + SIGPIPE, what a shell shows for a tool stopped that way)."""
+    try:
+        code = run(argv, extra_subcommands)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # Point stdout at /dev/null so that the interpreter's own flush at exit is quiet too.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        code = 141
+    sys.exit(code)

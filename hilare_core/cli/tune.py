@@ -220,6 +220,10 @@ def run(args: argparse.Namespace) -> int:
         )
     else:
         print(summary_text(result, paper, picked))
+    # Which files were written: on stderr beside --json, whose stdout stays one JSON object.
+    for path in (args.out, args.pick_out if picked else None, args.plot if result.front else None):
+        if path:
+            print(f"wrote {path}", file=sys.stderr if args.json else sys.stdout)
     if not result.front:
         sys.stderr.write("error: no parameter set reached the goal; nothing to pick\n")
         return 1
