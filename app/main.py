@@ -10,7 +10,7 @@ from fastapi import FastAPI
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
-from app.api import health, plan, presets, runs, scene, tune
+from app.api import health, plan, presets, runs, scene, text, tune
 from app.errors import install_error_handlers
 from app.runs import RunManager
 from app.scene import relay
@@ -69,7 +69,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app = FastAPI(title="Hilare", version=__version__, description=DESCRIPTION, lifespan=lifespan)
     app.state.settings = settings
     install_error_handlers(app)
-    for module in (health, presets, runs, plan, tune, scene, relay):
+    for module in (health, presets, runs, plan, tune, scene, text, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"
 

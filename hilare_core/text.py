@@ -25,8 +25,9 @@ DEFAULT_HEIGHT_MM = 400.0
 HEIGHT_RANGE_MM = (100.0, 2000.0)
 DEFAULT_ORIGIN_MM = (100.0, 400.0)
 MAX_CHARACTERS = 40
-# A stroke within a box this fraction of the cap height across is a dot (i, j, punctuation).
-DOT_FRACTION = 0.1
+# A stroke within a square this fraction of the cap height wide is a dot (i, j, punctuation);
+# the smallest other strokes of the script faces are twice as long.
+DOT_FRACTION = 0.15
 
 
 def text_stroke(
@@ -88,9 +89,9 @@ def text_stroke(
 
 def pen_down_strokes(strokes: list[np.ndarray], dot_size: float) -> list[np.ndarray]:
     """One glyph's strokes without its pen-lift marks (docs/text.md): dots, strokes whose
-    bounding box is less than dot_size across; and a crossbar, a last straight stroke crossing
-    an earlier one (t, F)."""
-    kept = [s for s in strokes if np.hypot(*np.ptp(s, axis=0)) >= dot_size]
+    bounding box is narrower and lower than dot_size; and a crossbar, a last straight stroke
+    crossing an earlier one (t, F)."""
+    kept = [s for s in strokes if np.ptp(s, axis=0).max() >= dot_size]
     if len(kept) >= 2 and len(kept[-1]) == 2:
         bar, rest = shapely.LineString(kept[-1]), shapely.MultiLineString(kept[:-1])
         if bar.crosses(rest):

@@ -15,6 +15,12 @@ BAD_RUNS = [
     ({"waypoints": [[0, 0], [1]]}, "waypoints[1][1]"),
     ({"waypoints": [[0, 0], [1, "x"]]}, "waypoints[1][1]"),
     ({"waypoints": "abc"}, "waypoints"),
+    ({"waypoints": [["10", "20"], [30, 40]]}, "waypoints[0][0]"),
+    ({"preset": "step", "start_pose": [200, "200", 0]}, "start_pose[1]"),
+    ({"preset": "step", "params": {"k1": "0.5"}}, "params.k1"),
+    ({"preset": "step", "params": {"v_max_mm_s": -5}}, "v_max_mm_s"),
+    ({"preset": "step", "velocity_window_s": "0.1"}, "velocity_window_s"),
+    ({"preset": "step", "realtime": "yes"}, "realtime"),
     ({"waypoints": [[0, 0], [1e9, 0]]}, "waypoints[1][0]"),
     ({"waypoints": [[0, 0], [90000, 90000]]}, "waypoints"),  # longer than the duration limit
     ({"waypoints": [[0, 0], [1, 1]], "preset": "so"}, "preset"),

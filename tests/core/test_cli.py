@@ -154,3 +154,15 @@ def test_a_later_process_loads_the_kernel_from_the_numba_cache():
         )
     hits, misses = map(int, proc.stdout.split())
     assert hits >= 1 and misses == 0
+
+
+def test_a_reader_that_goes_away_ends_the_command_without_a_traceback():
+    # `hilare presets so | head`: the reader closes the pipe; here before anything is written.
+    proc = subprocess.Popen(
+        [sys.executable, "-c", "from app.cli import main; main()", "presets", "so"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    proc.stdout.close()
+    _, err = proc.communicate(timeout=120)
+    assert err == b"" and proc.returncode == 141

@@ -401,6 +401,7 @@ def test_cli_pick_out_feeds_simulate_and_reproduces_the_objectives(cli, tmp_path
         "--json",
     )
     assert code == 0 and "evaluations" in err
+    assert f"wrote {front_file}" in err and f"wrote {pick_file}" in err
     printed = json.loads(out)
     document = json.loads(front_file.read_text())
     assert {k: printed[k] for k in document} == document
@@ -428,8 +429,9 @@ def test_cli_text_output_lists_the_front_and_the_papers_set(cli, tmp_path):
 def test_cli_plot_writes_a_png(cli, tmp_path):
     pytest.importorskip("matplotlib")
     png = tmp_path / "front.png"
-    code, _, _ = cli("tune", "--evaluations", "24", "--particles", "12", "--plot", str(png))
+    code, out, _ = cli("tune", "--evaluations", "24", "--particles", "12", "--plot", str(png))
     assert code == 0 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert out.splitlines()[-1] == f"wrote {png}"
 
 
 @pytest.mark.parametrize(
