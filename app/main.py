@@ -9,6 +9,7 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
+from fastapi_offline import FastAPIOffline
 
 from app.api import health, plan, presets, runs, scene, text, tune
 from app.errors import install_error_handlers
@@ -66,7 +67,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             app.state.scene.stop()
             storage.close()
 
-    app = FastAPI(title="Hilare", version=__version__, description=DESCRIPTION, lifespan=lifespan)
+    # /docs and /redoc with Swagger UI's and ReDoc's assets served by the app, not a CDN.
+    app = FastAPIOffline(
+        title="Hilare", version=__version__, description=DESCRIPTION, lifespan=lifespan
+    )
     app.state.settings = settings
     install_error_handlers(app)
     for module in (health, presets, runs, plan, tune, scene, text, relay):
