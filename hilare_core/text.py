@@ -19,14 +19,14 @@ from hilare_core.strokes import DEFAULT_SPACING_MM, DEFAULT_TOLERANCE_MM, stroke
 # The single-line script faces of the Hershey set (its "scriptc" draws each line twice).
 FONTS = ("scripts", "cursive")
 DEFAULT_FONT = "scripts"
-# Cap height [mm]: at 400 mm "So" is about as large as the `so` preset's hand-drawn word and
+# Cap height [mm]: at 400 mm "So" is 650 x 400 mm (the `so` preset's word: 740 x 640 mm) and
 # its smallest loops stay wider than the controller's transition circle (d_T = 27 mm).
 DEFAULT_HEIGHT_MM = 400.0
 HEIGHT_RANGE_MM = (100.0, 2000.0)
 DEFAULT_ORIGIN_MM = (100.0, 400.0)
 MAX_CHARACTERS = 40
 # A stroke within a square this fraction of the cap height wide is a dot (i, j, punctuation);
-# the smallest other strokes of the script faces are twice as long.
+# in both faces the dots are at most 10 % of the cap height across, every other stroke 19 %+.
 DOT_FRACTION = 0.15
 
 
