@@ -71,7 +71,7 @@ def text_stroke(
         "ASCII characters",
     )
     options = fonts.render_options
-    scale = height / (options.base_line - options.cap_line)
+    cap_height = options.base_line - options.cap_line  # font units, y pointing down
     pieces, advance = [], 0.0
     for glyph in fonts.glyphs_for_text(word):
         # The font's own layout: each glyph starts where the previous one's width ends.
@@ -79,12 +79,10 @@ def text_stroke(
             np.array([(advance + x - glyph.left_offset, options.base_line - y) for x, y in s])
             for s in glyph.strokes
         ]
-        pieces.extend(
-            pen_down_strokes(strokes, DOT_FRACTION * (options.base_line - options.cap_line))
-        )
+        pieces.extend(pen_down_strokes(strokes, DOT_FRACTION * cap_height))
         advance += glyph.char_width
     require(bool(pieces), "word", f"{word!r} draws nothing (only spaces or dots)")
-    return origin + scale * np.concatenate(pieces)
+    return origin + height / cap_height * np.concatenate(pieces)
 
 
 def pen_down_strokes(strokes: list[np.ndarray], dot_size: float) -> list[np.ndarray]:
