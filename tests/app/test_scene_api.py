@@ -62,6 +62,8 @@ def test_bad_scenes_get_422_naming_the_field_and_change_nothing(client):
     client.put("/api/scene", json=SCENE)
     for body, field in [
         ({**SCENE, "waypoints": [[1, "x"]]}, "waypoints[0][1]"),
+        ({**SCENE, "waypoints": [["10", "20"]]}, "waypoints[0][0]"),
+        ({**SCENE, "bounds": [0, 0, "1000", 1500]}, "bounds[2]"),
         ({**SCENE, "waypoints": [[1e9, 2]]}, "waypoints[0][0]"),
         ({**SCENE, "start_pose": [1, 2]}, "start_pose"),
         ({**SCENE, "obstacles": [{"circle": [990, 900, 50]}]}, "obstacles[0]"),
