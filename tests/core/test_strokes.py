@@ -3,6 +3,8 @@
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hilare_core.errors import InputError
 from hilare_core.strokes import stroke_to_waypoints
@@ -36,6 +38,29 @@ def test_a_pointer_stroke_stays_within_tolerance_and_spacing():
     deviation = shapely.distance(shapely.points(samples), line).max()
     assert deviation <= 3 + 1e-9
     assert len(waypoints) < len(samples) / 4
+
+
+COORDINATE = st.integers(-100_000, 100_000).map(lambda v: v / 100)  # [mm], 0.01 mm steps
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    points=st.lists(st.tuples(COORDINATE, COORDINATE), min_size=2, max_size=60),
+    spacing_mm=st.floats(5, 500),
+    tolerance_mm=st.floats(0, 50),
+)
+def test_any_polyline_keeps_its_ends_the_spacing_and_the_tolerance(
+    points, spacing_mm, tolerance_mm
+):
+    samples = np.array(points)
+    if np.all(samples == samples[0]):
+        return
+    waypoints = stroke_to_waypoints(samples, spacing_mm=spacing_mm, tolerance_mm=tolerance_mm)
+    np.testing.assert_array_equal(waypoints[[0, -1]], samples[[0, -1]])
+    gaps = np.hypot(*np.diff(waypoints, axis=0).T)
+    assert gaps.max() <= spacing_mm * (1 + 1e-9) and gaps.min() > 0
+    distance = shapely.distance(shapely.points(samples), shapely.LineString(waypoints)).max()
+    assert distance <= tolerance_mm + 1e-6
 
 
 def test_repeated_samples_do_not_make_repeated_waypoints():
