@@ -9,8 +9,9 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
+from fastapi_offline import FastAPIOffline
 
-from app.api import health, plan, presets, runs, scene, tune
+from app.api import health, plan, presets, runs, scene, text, tune
 from app.errors import install_error_handlers
 from app.runs import RunManager
 from app.scene import relay
@@ -66,10 +67,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             app.state.scene.stop()
             storage.close()
 
-    app = FastAPI(title="Hilare", version=__version__, description=DESCRIPTION, lifespan=lifespan)
+    # /docs and /redoc with Swagger UI's and ReDoc's assets served by the app, not a CDN.
+    app = FastAPIOffline(
+        title="Hilare", version=__version__, description=DESCRIPTION, lifespan=lifespan
+    )
     app.state.settings = settings
     install_error_handlers(app)
-    for module in (health, presets, runs, plan, tune, scene, relay):
+    for module in (health, presets, runs, plan, tune, scene, text, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"
 

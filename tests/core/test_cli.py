@@ -89,7 +89,8 @@ def test_logs_are_written(cli, tmp_path):
         (["simulate", "--preset", "nope"], "unknown preset 'nope'"),
         (["simulate", "--preset", "so", "--set", "kk=1"], "valid names: k1, k2, k3"),
         (["simulate", "--preset", "so", "--set", "k1"], "NAME=VALUE"),
-        (["simulate", "--preset", "so", "--set", "v_max_mm_s=-5"], "v_min_mm_s"),
+        (["simulate", "--preset", "so", "--set", "v_max_mm_s=-5"], "v_max_mm_s: must be > 0"),
+        (["simulate", "--preset", "so", "--set", "v_min_mm_s=50"], "v_min_mm_s: must be <="),
         (["simulate", "--preset", "so", "--set", "dt_s=0.1"], "dt_s"),
         (["simulate", "--preset", "so", "--set", "k1=nan"], "k1: must be finite"),
         (["simulate", "--preset", "so", "--velocity-window", "0"], "velocity_window_s"),
@@ -153,3 +154,15 @@ def test_a_later_process_loads_the_kernel_from_the_numba_cache():
         )
     hits, misses = map(int, proc.stdout.split())
     assert hits >= 1 and misses == 0
+
+
+def test_a_reader_that_goes_away_ends_the_command_without_a_traceback():
+    # `hilare presets so | head`: the reader closes the pipe; here before anything is written.
+    proc = subprocess.Popen(
+        [sys.executable, "-c", "from app.cli import main; main()", "presets", "so"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    proc.stdout.close()
+    _, err = proc.communicate(timeout=120)
+    assert err == b"" and proc.returncode == 141
