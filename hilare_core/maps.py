@@ -19,8 +19,10 @@ import shapely
 
 from hilare_core.errors import InputError, require, require_finite
 from hilare_core.paths import MAX_COORDINATE_MM
+from hilare_core.robot import EPUCK_RADIUS_MM
 
-EPUCK_RADIUS_MM = 37.0
+# The platform [xmin, ymin, xmax, ymax] [mm] of a map that gives none (the scene's default).
+DEFAULT_PLATFORM_MM = (0.0, 0.0, 1000.0, 1500.0)
 MAX_OBSTACLES = 1000
 MAX_POLYGON_VERTICES = 1000
 # Arcs (circles, rounded corners of inflated polygons) become polygons with this many segments

@@ -22,8 +22,9 @@ from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
 from hilare_core.errors import InputError, require, require_finite
-from hilare_core.maps import EPUCK_RADIUS_MM, ObstacleMap
+from hilare_core.maps import ObstacleMap
 from hilare_core.metrics import path_length_mm
+from hilare_core.robot import EPUCK_RADIUS_MM
 
 # Clearance beyond the robot radius: about twice the paper's measured average cross-track
 # error on its planned path (12.88 mm, §4.2.1). Simulated runs stray ~5 mm towards obstacles.

@@ -8,6 +8,9 @@ from numba import njit
 
 from hilare_core.errors import require, require_finite
 
+# The e-puck's body radius [mm]: what the planner keeps off obstacles and the scene draws.
+EPUCK_RADIUS_MM = 37.0
+
 
 @dataclass(frozen=True)
 class RobotSpec:

@@ -15,10 +15,10 @@ from numba import njit, prange
 
 from hilare_core.constraints import limit_angular, limit_linear, limit_motor
 from hilare_core.controller import ControllerParams, kanayama, posture_error, within_transition
-from hilare_core.errors import require, require_finite
-from hilare_core.metrics import SUMMARY_FIELDS, cross_track_error, metrics_dict, path_length_mm
-from hilare_core.paths import default_start_pose, validate_start_pose, validate_waypoints
+from hilare_core.errors import require
+from hilare_core.metrics import SUMMARY_FIELDS, cross_track_error, metrics_dict
 from hilare_core.robot import RobotSpec, body_velocity, wheel_rates
+from hilare_core.run_inputs import max_ticks, timeout_s, validate_run_inputs, window_ticks
 from hilare_core.stepper import step_wheel, stepped_rate
 
 TRACE_COLUMNS = (
@@ -37,7 +37,6 @@ TRACE_COLUMNS = (
 )
 DEFAULT_VELOCITY_WINDOW_S = 0.05
 _N_SUMMARY = len(SUMMARY_FIELDS)
-MAX_DURATION_S = 3600.0
 _HEADING_CACHE_SIZE = 4096  # a power of two
 
 
@@ -263,7 +262,7 @@ class SimulationResult:
         What a camera measures (design.md §4.7) [mm/s]; NaN until the window has filled. The mean
         of |measured - v_r| over the other ticks is `avg_linear_velocity_error_mm_s`.
         """
-        window = _window_ticks(self.velocity_window_s, self.robot)
+        window = window_ticks(self.velocity_window_s, self.robot)
         positions = np.vstack([self.start_pose[:2], self.trace[:, 1:3]])
         speed = np.full(len(self.trace), np.nan)
         moved = positions[window:] - positions[:-window]
@@ -288,26 +287,6 @@ class BatchResult:
         return metrics_dict(self.summaries[i], self.arrivals_s[i], self.waypoints)
 
 
-def timeout_s(waypoints: np.ndarray, start_pose: tuple, v_r_mm_s: float) -> float:
-    """Time after which a run that has not arrived stops: 2 × path length / v_r + 20 s."""
-    lead_in = math.hypot(waypoints[0, 0] - start_pose[0], waypoints[0, 1] - start_pose[1])
-    return 2.0 * (lead_in + path_length_mm(waypoints)) / v_r_mm_s + 20.0
-
-
-def _check_start_pose(start_pose, waypoints: np.ndarray) -> tuple[float, float, float]:
-    return default_start_pose(waypoints) if start_pose is None else validate_start_pose(start_pose)
-
-
-def _window_ticks(velocity_window_s: float, robot: RobotSpec) -> int:
-    window = require_finite("velocity_window_s", velocity_window_s)
-    require(
-        robot.dt_s <= window <= 10.0,
-        "velocity_window_s",
-        f"must be between dt_s ({robot.dt_s}) and 10 s, got {velocity_window_s}",
-    )
-    return max(1, int(round(window / robot.dt_s)))
-
-
 def _robot_array(robot: RobotSpec) -> np.ndarray:
     return np.array(
         [
@@ -322,10 +301,6 @@ def _robot_array(robot: RobotSpec) -> np.ndarray:
     )
 
 
-def _max_ticks(duration_s: float, robot: RobotSpec) -> int:
-    return int(math.ceil(duration_s / robot.dt_s))
-
-
 def kernel_arguments(
     waypoints,
     start_pose,
@@ -334,37 +309,23 @@ def kernel_arguments(
     velocity_window_s: float,
     max_duration_s: float | None = None,
 ) -> dict:
-    """Validated keyword arguments of the single-run kernel `_kernel`, with a trace buffer.
+    """Keyword arguments of the single-run kernel `_kernel` (`validate_run_inputs`), with a
+    trace buffer.
 
     max_duration_s defaults to `timeout_s` of the path. The buffer is virtual memory: only the
     rows the run writes are ever mapped in.
     """
-    points = validate_waypoints(waypoints)
-    pose = _check_start_pose(start_pose, points)
-    if max_duration_s is None:
-        timeout = timeout_s(points, pose, params.v_r_mm_s)
-        require(
-            timeout <= MAX_DURATION_S,
-            "waypoints",
-            f"path too long: its timeout of {timeout:.0f} s (2 × length / v_r + 20 s) exceeds "
-            f"{MAX_DURATION_S:.0f} s",
-        )
-        max_duration_s = timeout
-    duration = require_finite("max_duration_s", max_duration_s)
-    require(
-        0 < duration <= MAX_DURATION_S,
-        "max_duration_s",
-        f"must be > 0 and <= {MAX_DURATION_S:.0f} s, got {max_duration_s}",
+    inputs = validate_run_inputs(
+        waypoints, start_pose, robot, params, velocity_window_s, max_duration_s
     )
-    max_ticks = _max_ticks(duration, robot)
     return {
-        "waypoints": points,
-        "start_pose": np.array(pose),
+        "waypoints": inputs.waypoints,
+        "start_pose": np.array(inputs.start_pose),
         "robot": _robot_array(robot),
         "ctrl": params.as_array(),
-        "window_ticks": _window_ticks(velocity_window_s, robot),
-        "max_ticks": max_ticks,
-        "trace": np.empty((max_ticks, len(TRACE_COLUMNS))),
+        "window_ticks": inputs.window_ticks,
+        "max_ticks": inputs.max_ticks,
+        "trace": np.empty((inputs.max_ticks, len(TRACE_COLUMNS))),
     }
 
 
@@ -419,15 +380,15 @@ def simulate_batch(
     robot = robot or RobotSpec()
     sets = [p if isinstance(p, ControllerParams) else ControllerParams(*p) for p in param_sets]
     require(len(sets) > 0, "param_sets", "needs at least one parameter set")
-    args = kernel_arguments(waypoints, start_pose, robot, sets[0], velocity_window_s)
-    points, pose = args["waypoints"], tuple(args["start_pose"])
-    max_ticks = [_max_ticks(timeout_s(points, pose, p.v_r_mm_s), robot) for p in sets]
+    inputs = validate_run_inputs(waypoints, start_pose, robot, sets[0], velocity_window_s)
+    points, pose = inputs.waypoints, inputs.start_pose
+    ticks = [max_ticks(timeout_s(points, pose, p.v_r_mm_s), robot) for p in sets]
     summaries, arrivals = _kernel_batch(
         points,
-        args["start_pose"],
-        args["robot"],
+        np.array(pose),
+        _robot_array(robot),
         np.array([p.as_array() for p in sets]),
-        args["window_ticks"],
-        np.array(max_ticks, dtype=np.int64),
+        inputs.window_ticks,
+        np.array(ticks, dtype=np.int64),
     )
     return BatchResult(waypoints=points, summaries=summaries, arrivals_s=arrivals)

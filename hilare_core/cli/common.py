@@ -4,34 +4,14 @@ from __future__ import annotations
 
 import json
 import sys
-from dataclasses import replace
 from pathlib import Path
 
-from hilare_core.controller import CONTROLLER_FIELDS, ControllerParams
 from hilare_core.errors import InputError, require, require_finite
-from hilare_core.robot import ROBOT_FIELDS, RobotSpec
-
-PARAMETER_FIELDS = CONTROLLER_FIELDS + ROBOT_FIELDS
 
 
 def print_json(document) -> None:
     """One JSON object on stdout."""
     sys.stdout.write(json.dumps(document) + "\n")
-
-
-def apply_assignments(
-    assignments: dict[str, float], robot: RobotSpec, params: ControllerParams
-) -> tuple[RobotSpec, ControllerParams]:
-    """robot and params with the named fields replaced; unknown names list the valid ones."""
-    for name in assignments:
-        require(
-            name in PARAMETER_FIELDS,
-            name,
-            f"unknown parameter; valid names: {', '.join(PARAMETER_FIELDS)}",
-        )
-    robot_changes = {k: v for k, v in assignments.items() if k in ROBOT_FIELDS}
-    params_changes = {k: v for k, v in assignments.items() if k in CONTROLLER_FIELDS}
-    return replace(robot, **robot_changes), replace(params, **params_changes)
 
 
 def parse_set_options(options: list[str]) -> dict[str, float]:

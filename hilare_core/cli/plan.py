@@ -8,9 +8,10 @@ import json
 from hilare_core.cli.common import print_json
 from hilare_core.errors import InputError
 from hilare_core.logs import write_atomic
-from hilare_core.maps import EPUCK_RADIUS_MM, load_map
+from hilare_core.maps import load_map
 from hilare_core.paths import default_start_pose, waypoints_document
 from hilare_core.planner import DEFAULT_MARGIN_MM, plan_path
+from hilare_core.robot import EPUCK_RADIUS_MM
 
 # plan_path's argument names -> this command's options, for error messages.
 _OPTIONS = {

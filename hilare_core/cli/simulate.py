@@ -4,14 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from hilare_core.cli.common import (
-    apply_assignments,
-    load_params_file,
-    parse_set_options,
-    print_json,
-)
+from hilare_core.cli.common import load_params_file, parse_set_options, print_json
 from hilare_core.controller import ControllerParams
 from hilare_core.logs import write_log_csv, write_log_json
+from hilare_core.parameters import apply_assignments
 from hilare_core.paths import load_waypoints
 from hilare_core.presets import get_preset
 from hilare_core.robot import RobotSpec

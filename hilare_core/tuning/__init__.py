@@ -20,6 +20,7 @@ from hilare_core.tuning.runner import (
     TuningResult,
     evaluate_params,
     run_tuning,
+    validate_tuning,
 )
 
 __all__ = [
@@ -37,4 +38,5 @@ __all__ = [
     "pick_point",
     "preference",
     "run_tuning",
+    "validate_tuning",
 ]

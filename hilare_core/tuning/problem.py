@@ -36,12 +36,8 @@ from hilare_core.paths import (
     validate_waypoints,
 )
 from hilare_core.robot import RobotSpec
-from hilare_core.simulate import (
-    DEFAULT_VELOCITY_WINDOW_S,
-    MAX_DURATION_S,
-    kernel_arguments,
-    simulate_batch,
-)
+from hilare_core.run_inputs import MAX_DURATION_S, validate_run_inputs
+from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, simulate_batch
 
 TUNED_FIELDS = ("k1", "k2", "k3", "v_max_mm_s", "omega_max_rad_s")
 # Table 2 of the paper: the ranges the parameters were optimised within.
@@ -164,7 +160,7 @@ class TuningProblem(Problem):
         self.velocity_window_s = velocity_window_s
         for i, (waypoints, pose) in enumerate(zip(self.waypoints, self.start_poses, strict=True)):
             try:  # the simulator's own checks: run duration, velocity window
-                kernel_arguments(waypoints, pose, self.robot, self.base, velocity_window_s)
+                validate_run_inputs(waypoints, pose, self.robot, self.base, velocity_window_s)
             except InputError as exc:
                 field = f"paths[{i}]" if exc.field == "waypoints" else exc.field
                 raise InputError(field, exc.rule) from None

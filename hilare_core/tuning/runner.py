@@ -161,6 +161,33 @@ def _require_int(field: str, value, minimum: int) -> int:
     return int(value)
 
 
+def validate_tuning(
+    paths: list[np.ndarray],
+    *,
+    start_poses: list | None = None,
+    algorithm: str = "mopso",
+    evaluations: int = 20000,
+    particles: int = 50,
+    seed: int = 0,
+    bounds: dict | None = None,
+    velocity_metric: str = "avg_linear_velocity_error_mm_s",
+) -> TuningProblem:
+    """The problem `run_tuning` would solve with these options, checked without simulating.
+
+    Raises:
+        InputError: as `run_tuning` does.
+    """
+    require(
+        algorithm in ALGORITHMS,
+        "algorithm",
+        f"must be one of {', '.join(ALGORITHMS)}, got {algorithm!r}",
+    )
+    particles = _require_int("particles", particles, 4)
+    _require_int("evaluations", evaluations, particles)
+    _require_int("seed", seed, 0)
+    return TuningProblem(paths, start_poses, bounds=bounds, velocity_metric=velocity_metric)
+
+
 def run_tuning(
     paths: list[np.ndarray],
     *,
@@ -194,15 +221,17 @@ def run_tuning(
         InputError: naming the field, for an unknown algorithm, evaluations < particles, bad
             bounds, paths or start poses.
     """
-    require(
-        algorithm in ALGORITHMS,
-        "algorithm",
-        f"must be one of {', '.join(ALGORITHMS)}, got {algorithm!r}",
+    problem = validate_tuning(
+        paths,
+        start_poses=start_poses,
+        algorithm=algorithm,
+        evaluations=evaluations,
+        particles=particles,
+        seed=seed,
+        bounds=bounds,
+        velocity_metric=velocity_metric,
     )
-    particles = _require_int("particles", particles, 4)
-    evaluations = _require_int("evaluations", evaluations, particles)
-    seed = _require_int("seed", seed, 0)
-    problem = TuningProblem(paths, start_poses, bounds=bounds, velocity_metric=velocity_metric)
+    particles, evaluations, seed = int(particles), int(evaluations), int(seed)
     ref = reference_point(problem)
     solver = ALGORITHMS[algorithm](particles)
     cancelled = cancel is not None and cancel.is_set()

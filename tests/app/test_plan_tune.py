@@ -6,9 +6,10 @@ import threading
 
 import pytest
 
-from hilare_core.maps import EPUCK_RADIUS_MM, parse_map
+from hilare_core.maps import parse_map
 from hilare_core.planner import DEFAULT_MARGIN_MM, plan_path
 from hilare_core.presets import get_preset
+from hilare_core.robot import EPUCK_RADIUS_MM
 from hilare_core.tuning import TUNED_FIELDS, run_tuning
 
 PLAN_KEYS = {"waypoints", "length_mm", "min_clearance_mm", "planning_ms", "roadmap_nodes"}

@@ -17,7 +17,8 @@ from app.scene.browser import (
     screen_point,
     wait_until,
 )
-from hilare_core.maps import EPUCK_RADIUS_MM, parse_map
+from hilare_core.maps import parse_map
+from hilare_core.robot import EPUCK_RADIUS_MM
 from hilare_core.simulate import TRACE_COLUMNS
 
 pytestmark = pytest.mark.browser

@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hilare_core.errors import InputError
-from hilare_core.maps import EPUCK_RADIUS_MM, CircleObstacle, ObstacleMap, load_map, parse_map
+from hilare_core.maps import CircleObstacle, ObstacleMap, load_map, parse_map
 from hilare_core.metrics import path_length_mm
 from hilare_core.paths import load_waypoints
 from hilare_core.planner import (
@@ -28,6 +28,7 @@ from hilare_core.planner import (
     tighten_path,
 )
 from hilare_core.presets import get_preset
+from hilare_core.robot import EPUCK_RADIUS_MM
 from hilare_core.simulate import simulate
 
 CLEARANCE_MM = EPUCK_RADIUS_MM + DEFAULT_MARGIN_MM

@@ -1,0 +1,28 @@
+"""Controller and robot parameters by field name (`k2=3.0`): for the CLI, the REST API and the
+scene alike."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import replace
+
+from hilare_core.controller import CONTROLLER_FIELDS, ControllerParams
+from hilare_core.errors import require
+from hilare_core.robot import ROBOT_FIELDS, RobotSpec
+
+PARAMETER_FIELDS = CONTROLLER_FIELDS + ROBOT_FIELDS
+
+
+def apply_assignments(
+    assignments: Mapping[str, float], robot: RobotSpec, params: ControllerParams
+) -> tuple[RobotSpec, ControllerParams]:
+    """robot and params with the named fields replaced; unknown names list the valid ones."""
+    for name in assignments:
+        require(
+            name in PARAMETER_FIELDS,
+            name,
+            f"unknown parameter; valid names: {', '.join(PARAMETER_FIELDS)}",
+        )
+    robot_changes = {k: v for k, v in assignments.items() if k in ROBOT_FIELDS}
+    params_changes = {k: v for k, v in assignments.items() if k in CONTROLLER_FIELDS}
+    return replace(robot, **robot_changes), replace(params, **params_changes)
