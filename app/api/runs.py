@@ -2,23 +2,22 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any
 
 from fastapi import APIRouter, Depends, Query, Response
 from fastapi.responses import FileResponse
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.api import run_manager
+from app.api.models import JobCreated, PathSpec, Source, Status
 from app.errors import ERROR_RESPONSES
 from app.runs import MAX_SPEED, MIN_SPEED, RunManager
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
 
 router = APIRouter(prefix="/api/runs", tags=["runs"])
 
-Status = Literal["queued", "running", "paused", "done", "failed", "cancelled", "interrupted"]
 
-
-class RunRequest(BaseModel):
+class RunRequest(PathSpec):
     """A run: `waypoints` or a `preset`, optionally a start pose and parameter fields."""
 
     model_config = ConfigDict(
@@ -37,14 +36,6 @@ class RunRequest(BaseModel):
         },
     )
 
-    waypoints: list[tuple[float, float]] | None = Field(
-        None, description="[[x_mm, y_mm], ...]; waypoint 0 is the start. Or give `preset`."
-    )
-    preset: str | None = Field(None, description="a preset name (GET /api/presets)")
-    start_pose: tuple[float, float, float] | None = Field(
-        None,
-        description="[x_mm, y_mm, theta_rad]; default the preset's, or waypoint 0 facing 1",
-    )
     params: dict[str, float] = Field(
         default_factory=dict,
         description="controller and robot fields by name, as `hilare simulate --set NAME=VALUE`",
@@ -60,19 +51,13 @@ class RunRequest(BaseModel):
     )
 
 
-class RunCreated(BaseModel):
-    id: str
-    status: Status
-    url: str
-
-
 class RunSummary(BaseModel):
     """A run as GET /api/runs lists it."""
 
     id: str
     url: str
     status: Status
-    source: Literal["api", "gui"]
+    source: Source
     realtime: bool
     speed: float
     preset: str | None
@@ -112,7 +97,7 @@ _CONTROL_RESPONSES = {404: ERROR_RESPONSES[404], 409: ERROR_RESPONSES[409]}
 @router.post(
     "",
     status_code=201,
-    response_model=RunCreated,
+    response_model=JobCreated,
     responses={422: ERROR_RESPONSES[422], 409: ERROR_RESPONSES[409], 429: ERROR_RESPONSES[429]},
     summary="Submit a run",
 )

@@ -2,25 +2,22 @@
 
 from __future__ import annotations
 
-from typing import Literal
-
 from fastapi import APIRouter, Depends, Query, Response
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.api import tune_manager
+from app.api.models import JobCreated, PathSpec, Source, Status
 from app.errors import ERROR_RESPONSES
 from app.tuning_jobs import TUNING_DEFAULTS, TuneManager
 
 router = APIRouter(prefix="/api/tune", tags=["tune"])
-
-Status = Literal["queued", "running", "done", "failed", "cancelled", "interrupted"]
 
 
 def _default(name: str) -> str:
     return f"default {TUNING_DEFAULTS[name]!r}"
 
 
-class TuneRequest(BaseModel):
+class TuneRequest(PathSpec):
     """A tuning job on one path (`waypoints` or a `preset`)."""
 
     model_config = ConfigDict(
@@ -30,11 +27,6 @@ class TuneRequest(BaseModel):
         },
     )
 
-    waypoints: list[tuple[float, float]] | None = Field(None, description="[[x_mm, y_mm], ...]")
-    preset: str | None = Field(None, description="a preset name (GET /api/presets)")
-    start_pose: tuple[float, float, float] | None = Field(
-        None, description="[x_mm, y_mm, theta_rad]"
-    )
     algorithm: str | None = Field(
         None, description=f"mopso, nsga2 or mopso_cd; {_default('algorithm')}"
     )
@@ -48,12 +40,6 @@ class TuneRequest(BaseModel):
     )
 
 
-class TuneCreated(BaseModel):
-    id: str
-    status: Status
-    url: str
-
-
 class FrontPoint(BaseModel):
     params: dict[str, float] = Field(description="k1, k2, k3, v_max_mm_s, omega_max_rad_s")
     objectives: dict[str, float] = Field(description="avg cross-track [mm], velocity [mm/s] error")
@@ -63,7 +49,7 @@ class TuneRecord(BaseModel):
     id: str
     url: str
     status: Status
-    source: Literal["api", "gui"]
+    source: Source
     created_at: str
     started_at: str | None
     finished_at: str | None
@@ -96,7 +82,7 @@ Manager = Depends(tune_manager)
 @router.post(
     "",
     status_code=201,
-    response_model=TuneCreated,
+    response_model=JobCreated,
     responses={422: ERROR_RESPONSES[422], 409: ERROR_RESPONSES[409], 429: ERROR_RESPONSES[429]},
     summary="Start a tuning job",
 )

@@ -10,7 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app.runs import Pose, RunEvent
+from app.playback import Pose
+from app.runs import RunEvent
 
 # Trail points closer than this to the previous one are dropped [mm] (the dots drawn are
 # larger, so the trail looks continuous).
@@ -103,16 +104,16 @@ class LivePlayback:
 
     def apply(self, event: RunEvent) -> bool:
         """Take one RunManager event; True if it concerns the followed run (or starts one)."""
-        if event.kind == "started" and event.run and event.run["realtime"]:
-            self.run_id = event.run_id
-            self.record = event.run
+        if event.kind == "started" and event.record and event.record["realtime"]:
+            self.run_id = event.job_id
+            self.record = event.record
             self.pose = None
             self.trail = Trail()
             self.cross_track = PlotSeries()
             self.velocity = PlotSeries()
             self.restarted = self.status_dirty = self.plots_dirty = True
             return True
-        if event.run_id != self.run_id:
+        if event.job_id != self.run_id:
             return False
         if event.kind == "pose" and event.pose is not None:
             pose = event.pose
@@ -122,8 +123,8 @@ class LivePlayback:
             if pose.linear_velocity_error_mm_s is not None:
                 self.velocity.append(pose.t_s, pose.linear_velocity_error_mm_s)
             self.pose_dirty = self.plots_dirty = True
-        elif event.run is not None:
-            self.record = event.run
+        elif event.record is not None:
+            self.record = event.record
             self.status_dirty = self.plots_dirty = True
         return True
 

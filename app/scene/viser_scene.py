@@ -29,13 +29,13 @@ import viser
 import viser.uplot
 
 from app.errors import Conflict, NotFound, QueueFull
-from app.runs import ACTIVE_STATUSES, FINAL_STATUSES, MAX_SPEED, MIN_SPEED, RunEvent, RunManager
+from app.jobs import ACTIVE_STATUSES, FINAL_STATUSES, JobEvent
+from app.runs import MAX_SPEED, MIN_SPEED, RunEvent, RunManager
 from app.scene import geometry
 from app.scene.geometry import OBSTACLE_HEIGHT_MM, to_scene
 from app.scene.live import Trail
 from app.scene.model import EDIT, MODE, MODES, OBSTACLES, PATH, SceneModel, SceneState
-from app.tuning_jobs import ACTIVE_STATUSES as TUNE_ACTIVE_STATUSES
-from app.tuning_jobs import TuneEvent, TuneManager
+from app.tuning_jobs import TuneManager
 from hilare_core.controller import ControllerParams
 from hilare_core.errors import InputError
 from hilare_core.maps import EPUCK_RADIUS_MM
@@ -804,15 +804,15 @@ class ViserScene:
             raise Conflict("no tuning is running")
         self.tuner.cancel(job_id)
 
-    def _on_tune_event(self, event: TuneEvent) -> None:
+    def _on_tune_event(self, event: JobEvent) -> None:
         """TuneManager events (its delivery thread): show the newest job's progress and front."""
-        job = event.job
+        job = event.record
         with self._tune_lock:
             if event.kind == "started":
                 self._tune_job = event.job_id
             if event.job_id != self._tune_job:
                 return
-            active = job["status"] in TUNE_ACTIVE_STATUSES
+            active = job["status"] in ACTIVE_STATUSES
             self.tune_progress.value = 100.0 * min(1.0, job["progress"] or 0.0)
             self.tune_button.disabled = active
             self.cancel_tune_button.disabled = not active

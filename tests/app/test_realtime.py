@@ -28,7 +28,7 @@ def events(client):
 
 
 def poses(events, run_id):
-    return [(t, e.pose) for t, e in list(events) if e.kind == "pose" and e.run_id == run_id]
+    return [(t, e.pose) for t, e in list(events) if e.kind == "pose" and e.job_id == run_id]
 
 
 def test_pause_resume_cancel_keeps_the_log_up_to_the_cancel(
@@ -106,7 +106,7 @@ def test_realtime_run_plays_to_done_with_throttled_poses(
     np.testing.assert_array_equal(trail[-1], [last.x_mm, last.y_mm])
     assert np.all(np.hypot(*np.diff(trail, axis=0).T) < 5.0)  # a continuous trail
 
-    kinds = [e.kind for _, e in list(events) if e.run_id == created["id"]]
+    kinds = [e.kind for _, e in list(events) if e.job_id == created["id"]]
     assert kinds[:2] == ["queued", "started"]
     assert kinds[-1] == "finished"
     assert set(kinds[2:-1]) == {"pose"}

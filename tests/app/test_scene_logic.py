@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 import shapely
 
-from app.runs import Pose, RunEvent
+from app.playback import Pose
+from app.runs import RunEvent
 from app.scene import geometry
 from app.scene.live import LivePlayback, PlotSeries, Trail
 from app.scene.model import DEFAULT_BOUNDS, EDIT, OBSTACLES, PATH, SceneModel
@@ -467,14 +468,14 @@ def _pose(t_s: float, x_mm: float) -> Pose:
 def test_playback_follows_the_newest_realtime_run():
     playback = LivePlayback()
     record = {"status": "running", "realtime": True, "waypoints": [[0, 0], [100, 0]]}
-    assert not playback.apply(RunEvent("started", "batch", run={**record, "realtime": False}))
-    assert playback.apply(RunEvent("started", "a", run=record))
+    assert not playback.apply(RunEvent("started", "batch", {**record, "realtime": False}))
+    assert playback.apply(RunEvent("started", "a", record))
     assert playback.apply(RunEvent("pose", "a", pose=_pose(0.01, 10)))
     assert playback.apply(RunEvent("pose", "a", pose=_pose(0.1, 20)))
     assert not playback.apply(RunEvent("pose", "other", pose=_pose(0.2, 90)))
     assert playback.pose.x_mm == 20
     assert len(playback.cross_track) == 2 and len(playback.velocity) == 1
-    assert playback.apply(RunEvent("finished", "a", run={**record, "status": "done"}))
+    assert playback.apply(RunEvent("finished", "a", {**record, "status": "done"}))
     assert playback.status == "done"
-    assert playback.apply(RunEvent("started", "b", run=record))
+    assert playback.apply(RunEvent("started", "b", record))
     assert playback.run_id == "b" and playback.pose is None and len(playback.cross_track) == 0
