@@ -6,7 +6,8 @@ from fastapi import APIRouter, Request
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.errors import ERROR_RESPONSES
-from app.scene.model import DEFAULT_BOUNDS, SceneModel
+from app.scene.model import SceneModel
+from hilare_core.maps import DEFAULT_PLATFORM_MM
 
 router = APIRouter(prefix="/api/scene", tags=["scene"])
 
@@ -40,7 +41,7 @@ class Scene(BaseModel):
         description='[{"polygon": [[x, y], ...]} | {"circle": [x, y, r]}] [mm], within bounds',
     )
     bounds: tuple[float, float, float, float] = Field(
-        DEFAULT_BOUNDS, description="the platform [xmin, ymin, xmax, ymax] [mm]"
+        DEFAULT_PLATFORM_MM, description="the platform [xmin, ymin, xmax, ymax] [mm]"
     )
 
 

@@ -1,11 +1,10 @@
-"""The one owner of the browser scene's state: what is being edited and the run being played.
+"""The one owner of the browser scene's editing state (the run being played is the publisher's).
 
 `SceneModel` holds the path (waypoints, start pose), the obstacle map, the editing mode and its
-pending clicks, an undo stack and the `LivePlayback`, all behind one lock: viser runs its
-callbacks on a thread pool, the RunManager delivers events on its own thread and REST requests
-come on others. Every change is announced to the listeners, under the lock, with the names of
-the parts that changed (`PATH`, `OBSTACLES`, `EDIT`, `MODE`); a listener redraws them from
-`snapshot()`. Positions are in mm.
+pending clicks and an undo stack, all behind one lock: viser runs its callbacks on a thread
+pool and REST requests come on others. Every change is announced to the listeners, under the
+lock, with the names of the parts that changed (`PATH`, `OBSTACLES`, `EDIT`, `MODE`); a
+listener redraws them from `snapshot()`. Positions are in mm.
 """
 
 from __future__ import annotations
@@ -18,11 +17,9 @@ from pathlib import PurePath
 
 import numpy as np
 
-from app.runs import RunEvent
 from app.scene import geometry
-from app.scene.live import LivePlayback
 from hilare_core.errors import InputError, require
-from hilare_core.maps import ObstacleMap, parse_map
+from hilare_core.maps import DEFAULT_PLATFORM_MM, ObstacleMap, parse_map
 from hilare_core.paths import (
     default_start_pose,
     parse_waypoints_csv,
@@ -35,7 +32,6 @@ from hilare_core.presets import get_preset
 
 MODES = ("waypoints", "obstacles", "plan")
 OBSTACLE_SHAPES = ("box", "polygon")
-DEFAULT_BOUNDS = (0.0, 0.0, 1000.0, 1500.0)
 # A ground click this close to a waypoint is a press on its handle, not a new waypoint [mm].
 PICK_RADIUS_MM = 12.0
 UNDO_DEPTH = 200
@@ -63,7 +59,7 @@ class SceneState:
 
     waypoints: tuple[tuple[float, float], ...] = ()
     start_pose: tuple[float, float, float] | None = None
-    obstacle_map: ObstacleMap = ObstacleMap(DEFAULT_BOUNDS)
+    obstacle_map: ObstacleMap = ObstacleMap(DEFAULT_PLATFORM_MM)
     mode: str = "waypoints"
     obstacle_shape: str = "box"
     pending: tuple[tuple[float, float], ...] = ()
@@ -103,7 +99,7 @@ def parse_scene(document: dict) -> tuple[np.ndarray, tuple | None, ObstacleMap]:
     pose = None if pose is None else validate_start_pose(pose)
     obstacle_map = parse_map(
         {
-            "bounds": document.get("bounds", list(DEFAULT_BOUNDS)),
+            "bounds": document.get("bounds", list(DEFAULT_PLATFORM_MM)),
             "obstacles": document.get("obstacles", []),
         }
     )
@@ -118,7 +114,6 @@ class SceneModel:
         self._state = SceneState()
         self._undo: list[tuple] = []
         self._listeners: list[Listener] = []
-        self.playback = LivePlayback()
 
     # Reading and listening ------------------------------------------------------------------
 
@@ -164,7 +159,7 @@ class SceneModel:
     def load_preset(self, name: str) -> None:
         """The preset's waypoints, start pose and map (obstacles and bounds; default: none)."""
         preset = get_preset(name)
-        obstacle_map = parse_map(preset.map) if preset.map else ObstacleMap(DEFAULT_BOUNDS)
+        obstacle_map = parse_map(preset.map) if preset.map else ObstacleMap(DEFAULT_PLATFORM_MM)
         with self._lock:
             self._set_path_and_map(preset.waypoints, preset.start_pose, obstacle_map)
             if preset.map:
@@ -384,10 +379,3 @@ class SceneModel:
             setting_start=False,
         )
         return "start heading"
-
-    # The run being played ---------------------------------------------------------------------
-
-    def on_run_event(self, event: RunEvent) -> bool:
-        """Feed a RunManager event to the playback; True if the followed run changed."""
-        with self._lock:
-            return self.playback.apply(event)

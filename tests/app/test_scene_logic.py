@@ -14,9 +14,9 @@ from app.playback import Pose
 from app.runs import RunEvent
 from app.scene import geometry
 from app.scene.live import LivePlayback, PlotSeries, Trail
-from app.scene.model import DEFAULT_BOUNDS, EDIT, OBSTACLES, PATH, SceneModel
+from app.scene.model import EDIT, OBSTACLES, PATH, SceneModel
 from hilare_core.errors import InputError
-from hilare_core.maps import parse_map
+from hilare_core.maps import DEFAULT_PLATFORM_MM, parse_map
 from hilare_core.presets import get_preset, preset_names
 
 DOWN = (0.0, 0.0, -1.0)
@@ -321,7 +321,7 @@ def test_presets_load_waypoints_start_pose_and_map(name):
         assert model.snapshot().plan_start == tuple(preset.waypoints[0])
     else:
         assert document["obstacles"] == []
-        assert document["bounds"] == list(DEFAULT_BOUNDS)
+        assert document["bounds"] == list(DEFAULT_PLATFORM_MM)
 
 
 def test_unknown_preset_is_refused():
