@@ -13,10 +13,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import socket
 import statistics
 import subprocess
-import sys
 import tempfile
 import time
 
@@ -24,15 +22,10 @@ import httpx
 
 from hilare_core.presets import get_preset
 from hilare_core.simulate import simulate
+from tests.support.server import HILARE, free_port
 
 WARMUP = 10
 POLL_S = 0.001
-
-
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
 
 
 def time_run(http: httpx.Client) -> float:
@@ -72,8 +65,7 @@ def main() -> None:
     port = free_port()
     with tempfile.TemporaryDirectory() as data_dir:
         server = subprocess.Popen(
-            [sys.executable, "-c", "from app.cli import main; main()", "serve"]
-            + ["--port", str(port), "--data-dir", data_dir],
+            [*HILARE, "serve"] + ["--port", str(port), "--data-dir", data_dir],
             stdout=subprocess.PIPE,
             text=True,
         )

@@ -22,8 +22,9 @@ import time
 
 import httpx
 
-from app.scene.browser import chromium, click_ground, missing_browser, open_scene, serve
-from app.scene.browser import wait_until as poll
+from tests.support.browser import chromium, click_ground, missing_browser, open_scene
+from tests.support.server import serve
+from tests.support.server import wait_until as poll
 
 CLICKS = 15
 WINDOW_S = 10.0

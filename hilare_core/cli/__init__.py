@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from hilare_core import __version__
 from hilare_core.errors import InputError
@@ -25,19 +25,23 @@ class OneLineParser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-def build_parser(extra_subcommands: Sequence[str] = ()) -> argparse.ArgumentParser:
-    """The parser with every core subcommand plus `extra_subcommands` (dotted module names)."""
+# A subcommand's `register(subparsers)`: adds its parser, with `handler` set in its defaults.
+Register = Callable[[argparse._SubParsersAction], None]
+
+
+def build_parser(extra_subcommands: Sequence[Register] = ()) -> argparse.ArgumentParser:
+    """The parser with every core subcommand plus `extra_subcommands` (register functions)."""
     parser = OneLineParser(prog="hilare", description="Hilare robot waypoint navigation.")
     parser.add_argument("--version", action="version", version=f"hilare {__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     for name in SUBCOMMANDS:
         importlib.import_module(f"hilare_core.cli.{name}").register(subparsers)
-    for module in extra_subcommands:
-        importlib.import_module(module).register(subparsers)
+    for register in extra_subcommands:
+        register(subparsers)
     return parser
 
 
-def run(argv: Sequence[str] | None, extra_subcommands: Sequence[str] = ()) -> int:
+def run(argv: Sequence[str] | None, extra_subcommands: Sequence[Register] = ()) -> int:
     """Parse argv and run the subcommand; bad input gives exit code 2 and one line on stderr."""
     parser = build_parser(extra_subcommands)
     try:

@@ -3,8 +3,7 @@ lifespan running (real SQLite file, real worker threads) and polling helpers."""
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -12,18 +11,7 @@ from fastapi.testclient import TestClient
 
 from app.main import create_app
 from app.settings import Settings
-
-DEADLINE_S = 60.0
-
-
-def _wait_until(condition: Callable[[], object], what: str, deadline_s: float = DEADLINE_S):
-    end = time.monotonic() + deadline_s
-    while time.monotonic() < end:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.01)
-    raise AssertionError(f"timed out waiting for {what}")
+from tests.support.server import wait_until as _wait_until
 
 
 def _wait_for_status(client: TestClient, url: str, *statuses: str) -> dict:

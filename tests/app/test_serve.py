@@ -6,23 +6,16 @@ from __future__ import annotations
 import signal
 import socket
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import httpx
 
+from app.cli import register as register_serve
 from app.settings import Settings
 from hilare_core.cli import run as cli_run
 from hilare_core.simulate import TRACE_COLUMNS
-
-HILARE = [sys.executable, "-c", "from app.cli import main; main()"]
-
-
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
+from tests.support.server import HILARE, free_port
 
 
 def test_serve_answers_http_and_stops_cleanly_on_sigterm(tmp_path):
@@ -73,7 +66,7 @@ def test_serve_on_a_busy_port_exits_2_with_one_line(tmp_path, capsys):
         port = busy.getsockname()[1]
         code = cli_run(
             ["serve", "--port", str(port), "--data-dir", str(tmp_path)],
-            extra_subcommands=("app.serve_cli",),
+            extra_subcommands=(register_serve,),
         )
     assert code == 2
     err = capsys.readouterr().err
@@ -82,11 +75,11 @@ def test_serve_on_a_busy_port_exits_2_with_one_line(tmp_path, capsys):
 
 def test_serve_rejects_bad_settings_in_one_line(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("HILARE_WORKERS", "zero")
-    code = cli_run(["serve", "--data-dir", str(tmp_path)], extra_subcommands=("app.serve_cli",))
+    code = cli_run(["serve", "--data-dir", str(tmp_path)], extra_subcommands=(register_serve,))
     assert code == 2
     assert capsys.readouterr().err.startswith("error: HILARE_WORKERS: ")
     monkeypatch.delenv("HILARE_WORKERS")
-    code = cli_run(["serve", "--port", "70000"], extra_subcommands=("app.serve_cli",))
+    code = cli_run(["serve", "--port", "70000"], extra_subcommands=(register_serve,))
     assert code == 2
     assert capsys.readouterr().err.startswith("error: --port: ")
 

@@ -8,12 +8,13 @@ from collections.abc import Iterator
 import httpx
 import pytest
 
-from app.scene import browser as scene_browser
+from tests.support import browser as scene_browser
+from tests.support.server import serve, wait_until
 
 
 @pytest.fixture(scope="session")
 def base_url(tmp_path_factory) -> Iterator[str]:
-    with scene_browser.serve(tmp_path_factory.mktemp("data")) as base:
+    with serve(tmp_path_factory.mktemp("data")) as base:
         yield base
 
 
@@ -38,6 +39,6 @@ def page(chromium, base_url: str, http: httpx.Client):
     assert http.put("api/scene", json={"waypoints": []}).status_code == 200
     page = scene_browser.open_scene(chromium, base_url)
     page.get_by_role("button", name="Waypoints", exact=True).click()  # the mode is shared
-    scene_browser.wait_until(lambda: page.get_by_text("Waypoints ·").count(), "Waypoints mode")
+    wait_until(lambda: page.get_by_text("Waypoints ·").count(), "Waypoints mode")
     yield page
     page.close()

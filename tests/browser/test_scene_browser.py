@@ -9,17 +9,11 @@ import math
 import pytest
 import shapely
 
-from app.scene.browser import (
-    choose,
-    click_ground,
-    node_position_mm,
-    open_scene,
-    screen_point,
-    wait_until,
-)
 from hilare_core.maps import parse_map
 from hilare_core.robot import EPUCK_RADIUS_MM
 from hilare_core.simulate import TRACE_COLUMNS
+from tests.support.browser import choose, click_ground, node_position_mm, open_scene, screen_point
+from tests.support.server import wait_until
 
 pytestmark = pytest.mark.browser
 

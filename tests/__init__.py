@@ -1,0 +1,1 @@
+"""Hilare tests; `tests.support` holds the helpers they share."""

@@ -1,0 +1,1 @@
+"""Helpers the tests, benchmarks and README screenshots share: one copy each."""
