@@ -7,7 +7,10 @@ from pathlib import Path
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
+_APP_DIR = Path(__file__).resolve().parent
+# Installed from a wheel, static/ is the package directory app/static; in a source tree (or an
+# editable install) it is the top-level static/ beside app/.
+STATIC_DIR = _APP_DIR / "static" if (_APP_DIR / "static").is_dir() else _APP_DIR.parent / "static"
 
 
 class Settings(BaseSettings):

@@ -47,7 +47,10 @@ def _copy_lines(stream, path: Path) -> None:
 
 @contextlib.contextmanager
 def serve(
-    data_dir: str | Path, command: Sequence[str] = HILARE, env: dict | None = None
+    data_dir: str | Path,
+    command: Sequence[str] = HILARE,
+    env: dict | None = None,
+    cwd: str | Path | None = None,
 ) -> Iterator[str]:
     """`command serve` on a free port; yields its base URL ("http://127.0.0.1:PORT/") once it
     has said so, and terminates it (SIGTERM, then SIGKILL after 30 s) at the end. What it
@@ -60,6 +63,7 @@ def serve(
         stderr=subprocess.STDOUT,
         text=True,
         env=env,
+        cwd=cwd,
     )
     base = f"http://127.0.0.1:{port}/"
     try:
