@@ -6,6 +6,9 @@ found, in the core or here; request-body validation errors become the same one-l
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
@@ -32,7 +35,7 @@ class ErrorDetail(BaseModel):
     detail: str
 
 
-ERROR_RESPONSES = {
+ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
     code: {"model": ErrorDetail, "description": text}
     for code, text in (
         (404, "Unknown id or name"),
@@ -52,7 +55,7 @@ def _field_name(loc: tuple) -> str:
     return name or str(loc[0] if loc else "body")
 
 
-def validation_detail(errors: list[dict]) -> str:
+def validation_detail(errors: Sequence[Any]) -> str:
     """Pydantic errors as one line: ``field: message; field: message``."""
     return "; ".join(
         f"body: {e['msg']} ({e['ctx']['error']})"

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import inspect
 import uuid
+from dataclasses import dataclass, field
 
 from app.jobs import (
     Job,
@@ -47,12 +48,19 @@ TUNING_DEFAULTS = {
 }
 
 
+@dataclass(eq=False)
+class TuneJob(Job):
+    """An active tuning job and its validated request (settings, path)."""
+
+    request: dict = field(default_factory=dict)
+
+
 def _merge_progress(last: JobEvent, new: JobEvent) -> JobEvent | None:
     same = last.kind == new.kind == "progress" and last.job_id == new.job_id
     return new if same else None
 
 
-class TuneManager(JobManager[Job, JobEvent]):
+class TuneManager(JobManager[TuneJob, JobEvent]):
     """The queue and worker thread of tuning jobs; the jobs' state lives in storage."""
 
     table = "tune_jobs"
@@ -109,7 +117,7 @@ class TuneManager(JobManager[Job, JobEvent]):
             "waypoints": points.tolist(),
             "start_pose": list(pose),
         }
-        job = Job(id=str(uuid.uuid4()), pool="tune")
+        job = TuneJob(id=str(uuid.uuid4()), pool="tune", request=request)
         row = {
             "id": job.id,
             "created_at": now_iso(),
@@ -123,8 +131,8 @@ class TuneManager(JobManager[Job, JobEvent]):
 
     # Hooks of the job lifecycle ------------------------------------------------------------
 
-    def _execute(self, job: Job) -> None:
-        request = self._storage.get(self.table, job.id)["request"]
+    def _execute(self, job: TuneJob) -> None:
+        request = job.request
         settings = {name: request[name] for name in TUNING_DEFAULTS}
         result = run_tuning(
             [request["waypoints"]],
@@ -151,7 +159,7 @@ class TuneManager(JobManager[Job, JobEvent]):
                 reference_point=result.reference_point,
             )
 
-    def _progress(self, job: Job, progress: TuningProgress) -> None:
+    def _progress(self, job: TuneJob, progress: TuningProgress) -> None:
         with self._cond:
             self._set_status(
                 job,

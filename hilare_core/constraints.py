@@ -2,7 +2,7 @@
 
 User limits (Eq. 9-16) clamp v and |ω|; the motor limit a (Eq. 17-22) then scales v and ω
 together, keeping the curvature (Eq. 23-24, with Eq. 23's printed "- v_max" read as "- v_im",
-design.md §4.1).
+see docs/architecture.md).
 """
 
 from __future__ import annotations
@@ -53,7 +53,8 @@ def limit_motor(
 ) -> tuple[float, float]:
     """(v_i, ω_i) scaled so that |v_i| + |w_T·ω_i/2| <= a; Eq. (22)-(24).
 
-    When the sum exceeds a, both are multiplied by a / (|v_im| + |w_T·ω_im/2|) (design.md §4.1).
+    When the sum exceeds a, both are multiplied by a / (|v_im| + |w_T·ω_im/2|) (see
+    docs/architecture.md).
     |v_im| generalises Eq. (22) to reverse motion (v_min < 0); for v_im >= 0 it is the paper's.
     """
     demand = abs(v_im) + abs(track_width_mm * omega_im / 2.0)

@@ -12,10 +12,11 @@ class InputError(ValueError):
         self.rule = rule
 
 
-def require_finite(field: str, value: float) -> float:
-    """Return ``value`` as a float, or raise if it is not a finite number."""
+def require_finite(field: str, value: object) -> float:
+    """Return ``value`` (a number or a numeric string) as a float, or raise if it is not a
+    finite number."""
     try:
-        number = float(value)
+        number = float(value)  # type: ignore[arg-type]  # anything float() takes
     except (TypeError, ValueError):
         raise InputError(field, f"must be a number, got {value!r}") from None
     if number != number or number in (float("inf"), float("-inf")):

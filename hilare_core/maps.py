@@ -202,6 +202,7 @@ def _parse_obstacle(item, bounds: tuple, field: str) -> Obstacle:
         field,
         'must be {"polygon": [[x, y], ...]} or {"circle": [x, y, r]}',
     )
+    obstacle: Obstacle
     if "circle" in item:
         obstacle = _parse_circle(item["circle"], f"{field}.circle")
     else:
@@ -243,7 +244,7 @@ def _parse_polygon(value, field: str) -> PolygonObstacle:
         field,
         f"must be a simple polygon (edges may not cross): {shapely.is_valid_reason(polygon)}",
     )
-    return PolygonObstacle(tuple(vertices))
+    return PolygonObstacle(tuple((x, y) for x, y in vertices))
 
 
 def _require_inside(obstacle: Obstacle, bounds: tuple, field: str) -> None:

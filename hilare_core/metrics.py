@@ -1,4 +1,5 @@
-"""The paper's run metrics: cross-track error and velocity errors (design.md §4.6-4.7)."""
+"""The paper's run metrics: cross-track error and velocity errors (read as docs/architecture.md,
+"How the paper was read", says)."""
 
 from __future__ import annotations
 
@@ -43,7 +44,7 @@ def cross_track_error(
     """Distance [mm] from (x, y) to the line through the previous and current waypoints.
 
     The line starts at (ax, ay) with unit direction (ux, uy); a zero-length segment falls back to
-    the distance to its point (paper §3, design.md §4.6).
+    the distance to its point (paper §3; docs/architecture.md).
     """
     dx = x_mm - ax_mm
     dy = y_mm - ay_mm
@@ -60,13 +61,13 @@ def path_length_mm(waypoints: np.ndarray) -> float:
 def metrics_dict(summary: np.ndarray, arrivals_s: np.ndarray, waypoints: np.ndarray) -> dict:
     """The run metrics under their JSON keys (METRIC_KEYS order), from one kernel summary row
     and its arrival times."""
-    value = {name: float(summary[i]) for i, name in enumerate(SUMMARY_FIELDS)}
+    value: dict[str, object] = {name: float(summary[i]) for i, name in enumerate(SUMMARY_FIELDS)}
     value.update(
         reached_goal=bool(value["reached_goal"]),
         n_waypoints=len(waypoints),
         path_length_mm=path_length_mm(waypoints),
-        steps_right=int(value["steps_right"]),
-        steps_left=int(value["steps_left"]),
+        steps_right=int(summary[SUMMARY_FIELDS.index("steps_right")]),
+        steps_left=int(summary[SUMMARY_FIELDS.index("steps_left")]),
         waypoint_arrival_s=[float(t) for t in arrivals_s[1:] if not math.isnan(t)],
     )
     return {key: value[key] for key in METRIC_KEYS}

@@ -59,7 +59,8 @@ def validate_start_pose(start_pose, field: str = "start_pose") -> tuple[float, f
         field,
         "must be [x_mm, y_mm, theta_rad]",
     )
-    pose = tuple(require_finite(f"{field}[{i}]", v) for i, v in enumerate(start_pose))
+    x, y, theta = (require_finite(f"{field}[{i}]", v) for i, v in enumerate(start_pose))
+    pose = (x, y, theta)
     for i in (0, 1):
         require(
             abs(pose[i]) <= MAX_COORDINATE_MM,
@@ -70,7 +71,7 @@ def validate_start_pose(start_pose, field: str = "start_pose") -> tuple[float, f
 
 
 def default_start_pose(waypoints: np.ndarray) -> tuple[float, float, float]:
-    """Waypoint 0, heading at waypoint 1 (design.md §4.5)."""
+    """Waypoint 0, heading at waypoint 1 (docs/architecture.md, "How the paper was read")."""
     (x0, y0), (x1, y1) = waypoints[0], waypoints[1]
     return float(x0), float(y0), math.atan2(y1 - y0, x1 - x0)
 

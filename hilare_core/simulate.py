@@ -259,8 +259,8 @@ class SimulationResult:
     def measured_velocity_mm_s(self) -> np.ndarray:
         """Per tick, the centre's displacement over the trailing velocity window / the window.
 
-        What a camera measures (design.md §4.7) [mm/s]; NaN until the window has filled. The mean
-        of |measured - v_r| over the other ticks is `avg_linear_velocity_error_mm_s`.
+        What a camera measures (docs/architecture.md) [mm/s]; NaN until the window has filled.
+        The mean of |measured - v_r| over the other ticks is `avg_linear_velocity_error_mm_s`.
         """
         window = window_ticks(self.velocity_window_s, self.robot)
         positions = np.vstack([self.start_pose[:2], self.trace[:, 1:3]])
@@ -351,9 +351,10 @@ def simulate(
     params = params or ControllerParams()
     args = kernel_arguments(waypoints, start_pose, robot, params, velocity_window_s, max_duration_s)
     trace, summary, arrivals = _kernel(**args)
+    x, y, theta = args["start_pose"]
     return SimulationResult(
         waypoints=args["waypoints"],
-        start_pose=tuple(float(v) for v in args["start_pose"]),
+        start_pose=(float(x), float(y), float(theta)),
         robot=robot,
         params=params,
         velocity_window_s=float(velocity_window_s),

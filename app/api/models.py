@@ -6,9 +6,7 @@ from typing import Literal
 
 from pydantic import BaseModel, Field
 
-from app.jobs import JobStatus
-
-Status = Literal[tuple(s.value for s in JobStatus)]  # type: ignore[valid-type]
+Status = Literal["queued", "running", "paused", "done", "failed", "cancelled", "interrupted"]
 Source = Literal["api", "gui"]
 
 

@@ -90,8 +90,11 @@ class RunList(BaseModel):
 
 
 Manager = Depends(run_manager)
-_ID_RESPONSES = {404: ERROR_RESPONSES[404]}
-_CONTROL_RESPONSES = {404: ERROR_RESPONSES[404], 409: ERROR_RESPONSES[409]}
+_ID_RESPONSES: dict[int | str, dict[str, Any]] = {404: ERROR_RESPONSES[404]}
+_CONTROL_RESPONSES: dict[int | str, dict[str, Any]] = {
+    404: ERROR_RESPONSES[404],
+    409: ERROR_RESPONSES[409],
+}
 
 
 @router.post(

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Coroutine, Sequence
+from typing import Any
 
 import numpy as np
 import shapely
@@ -64,7 +65,10 @@ class SceneLayers:
     def __init__(self, server: viser.ViserServer) -> None:
         self.server = server
         self.scene = server.scene
-        self.on_waypoint_drag = None  # async callback(SceneNodeDragEvent) of the waypoints
+        # Called (on the event loop) when a waypoint is dragged.
+        self.on_waypoint_drag: (
+            Callable[[viser.SceneNodeDragEvent], Coroutine[Any, Any, None]] | None
+        ) = None
         self._obstacle_nodes = 0
         self._start_drawn: tuple | None = None  # the start pose the arrow shows
         self.run_layer_drawn = False  # a run's trail or a past trail is in the scene
@@ -196,7 +200,7 @@ class SceneLayers:
         """Recolour the obstacles for a new selection."""
         for i in range(len(state.obstacle_map.obstacles)):
             handle = self.scene.get_handle_by_name(f"/obstacles/{i}")
-            if handle is not None:
+            if isinstance(handle, viser.MeshHandle):
                 handle.color = SELECTED_COLOR if state.selected == i else OBSTACLE_COLOR
 
     def draw_pending(self, state: SceneState) -> None:

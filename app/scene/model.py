@@ -285,8 +285,10 @@ class SceneModel:
             s = self._state
             start = s.plan_start or (s.waypoints[0] if s.waypoints else None)
             goal = s.plan_goal or (s.waypoints[-1] if len(s.waypoints) >= 2 else None)
-        require(start is not None, "start", "click the start on the platform in Plan mode")
-        require(goal is not None, "goal", "click the goal on the platform in Plan mode")
+        if start is None:
+            raise InputError("start", "click the start on the platform in Plan mode")
+        if goal is None:
+            raise InputError("goal", "click the goal on the platform in Plan mode")
         result = plan_path(s.obstacle_map, start, goal, samples=samples, seed=seed)
         with self._lock:
             self._set(
@@ -294,8 +296,8 @@ class SceneModel:
                 undoable=True,
                 waypoints=tuple(map(tuple, result.waypoints.tolist())),
                 start_pose=None,
-                plan_start=tuple(start),
-                plan_goal=tuple(goal),
+                plan_start=(start[0], start[1]),
+                plan_goal=(goal[0], goal[1]),
             )
         return result
 

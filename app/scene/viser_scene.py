@@ -99,7 +99,7 @@ class ViserScene:
         ctx = PanelContext(server, self.model, self.runs, self.tuner, layers, self.publisher)
         self.panels = build_panels(ctx, self._panel_kinds)
         layers.draw_static()
-        server.scene.on_click()(self._on_scene_click)
+        server.scene.on_click()(self._on_scene_click)  # type: ignore[arg-type]  # async is fine
         with self.model.lock:
             self.model.subscribe(self._on_model_change)
             self._on_model_change(frozenset({PATH, OBSTACLES, EDIT, MODE}))

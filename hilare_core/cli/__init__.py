@@ -6,6 +6,7 @@ import argparse
 import importlib
 import sys
 from collections.abc import Callable, Sequence
+from typing import NoReturn
 
 from hilare_core import __version__
 from hilare_core.errors import InputError
@@ -21,7 +22,7 @@ class UsageError(Exception):
 class OneLineParser(argparse.ArgumentParser):
     """argparse that raises instead of printing usage, so errors stay one line."""
 
-    def error(self, message: str) -> None:  # noqa: D102 - argparse hook
+    def error(self, message: str) -> NoReturn:  # noqa: D102 - argparse hook
         raise UsageError(f"{self.prog}: {message}")
 
 

@@ -44,11 +44,13 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.preset:
         preset = get_preset(args.preset)
-        waypoints, start_pose = preset.waypoints, preset.start_pose
+        waypoints = preset.waypoints
+        start_pose: tuple[float, float, float] | None = preset.start_pose
     else:
         waypoints, start_pose = load_waypoints(args.waypoints)
     if args.start:
-        start_pose = tuple(args.start)
+        x, y, theta = args.start
+        start_pose = (x, y, theta)
     assignments = load_params_file(args.params) if args.params else {}
     assignments.update(parse_set_options(args.set))
     robot, params = apply_assignments(assignments, RobotSpec(), ControllerParams())

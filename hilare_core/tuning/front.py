@@ -33,8 +33,8 @@ def _vector(field: str, value, names: list[str]) -> np.ndarray:
 
 def preference(
     names: Sequence[str],
-    weights: Mapping[str, float] | Sequence[float] | None = None,
-    target: Mapping[str, float] | Sequence[float] | None = None,
+    weights: Mapping[str, float] | Sequence[float] | np.ndarray | None = None,
+    target: Mapping[str, float] | Sequence[float] | np.ndarray | None = None,
 ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """(weights, target) checked against the objective names, as arrays (weights default to
     equal, target None unless given); InputError names what is wrong."""
@@ -49,8 +49,8 @@ def preference(
 
 def pick_point(
     front: Sequence[dict],
-    weights: Mapping[str, float] | Sequence[float] | None = None,
-    target: Mapping[str, float] | Sequence[float] | None = None,
+    weights: Mapping[str, float] | Sequence[float] | np.ndarray | None = None,
+    target: Mapping[str, float] | Sequence[float] | np.ndarray | None = None,
 ) -> dict:
     """The front point with the least weighted sum, or the one nearest a target.
 

@@ -150,13 +150,10 @@ class MOPSO(Algorithm):
         self.c2 = float(c2)
         self.mutation_rate = float(mutation_rate)
         # Arrays mirroring the swarm and the repository: pymoo's per-individual reads are slow.
-        self.X: np.ndarray | None = None
-        self.velocity: np.ndarray | None = None
-        self.pbest_X: np.ndarray | None = None
-        self.pbest_F: np.ndarray | None = None
+        # Empty until the first population is evaluated.
+        self.X = self.velocity = self.pbest_X = self.pbest_F = np.empty((0, 0))
         self.repository = Population.empty()
-        self.repository_X: np.ndarray | None = None
-        self.repository_F: np.ndarray | None = None
+        self.repository_X = self.repository_F = np.empty((0, 0))
 
     def _setup(self, problem, **kwargs) -> None:
         if problem.n_ieq_constr or problem.n_eq_constr:

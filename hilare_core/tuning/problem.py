@@ -172,7 +172,7 @@ class TuningProblem(Problem):
         low, high = np.array([self.parameter_bounds[name] for name in TUNED_FIELDS]).T
         super().__init__(n_var=len(TUNED_FIELDS), n_obj=2, xl=low, xu=high)
 
-    def controller_matrix(self, X: np.ndarray) -> np.ndarray:
+    def controller_matrix(self, X: np.ndarray | Sequence[float]) -> np.ndarray:
         """(N, 10) controller rows in CONTROLLER_FIELDS order: `base` with the tuned columns
         taken from the (N, 5) decision vectors X."""
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))
@@ -193,7 +193,7 @@ class TuningProblem(Problem):
         runs that do not arrive (see the module docstring)."""
         per_path = []
         failed = False
-        unreached_mm = 0.0
+        unreached_mm: np.ndarray | float = 0.0
         for waypoints, pose, unreached in zip(
             self.waypoints, self.start_poses, self._unreached, strict=True
         ):
@@ -209,13 +209,13 @@ class TuningProblem(Problem):
             unreached_mm = unreached_mm + unreached[np.sum(~np.isnan(batch.arrivals_s), axis=1)]
         F = np.mean(per_path, axis=0)
         tie_break = self._shortest_segment_mm * F[failed] / (1.0 + F[failed])
-        F[failed] = UNREACHED_PENALTY + unreached_mm[failed, None] + tie_break
+        F[failed] = UNREACHED_PENALTY + np.asarray(unreached_mm)[failed, None] + tie_break
         return F
 
     def _evaluate(self, X, out, *args, **kwargs) -> None:
         out["F"] = self.objectives(self.controller_matrix(X))
 
-    def point(self, x: Sequence[float], f: Sequence[float]) -> dict:
+    def point(self, x: Sequence[float] | np.ndarray, f: Sequence[float] | np.ndarray) -> dict:
         """A front point: {"params": {tuned field: value}, "objectives": {metric: value}}."""
         return {
             "params": {name: float(v) for name, v in zip(TUNED_FIELDS, x, strict=True)},

@@ -74,6 +74,7 @@ def test_prm_preset_then_plan_gives_waypoints_clear_of_the_obstacles(page, http)
     page.wait_for_timeout(300)
     assert waypoints(http) == before
     page.get_by_role("button", name="Plan", exact=True).click()  # the mode (Plan tab shows)
+    wait_until(lambda: page.get_by_text("Plan ·").count(), "Plan mode")
     start, goal = (850.0, 150.0), (850.0, 1300.0)
     click_ground(page, start)
     click_ground(page, goal)
@@ -108,6 +109,8 @@ def test_two_tabs_share_the_scene_and_a_rest_run_plays_in_both(page, chromium, b
 
 def test_obstacle_from_two_corners_select_delete_and_a_waypoint_upload(page, http, tmp_path):
     page.get_by_role("button", name="Obstacles", exact=True).click()
+    # The mode applies on viser's thread pool, clicks on its event loop: wait for the mode.
+    wait_until(lambda: page.get_by_text("Obstacles ·").count(), "Obstacles mode")
     click_ground(page, (250, 700))
     page.wait_for_timeout(100)
     click_ground(page, (450, 850))

@@ -45,4 +45,4 @@ class GainsPanel(Panel):
         """Show these values (fields not in GAIN_FIELDS are ignored)."""
         for name, handle in self.gains.items():
             if name in values:
-                handle.value = float(values[name])
+                handle.value = float(values[name])  # type: ignore[misc]  # viser's stubs

@@ -73,7 +73,7 @@ class TunePanel(Panel):
             if event.job_id != self._job or job is None:
                 return
             active = job["status"] in ACTIVE_STATUSES
-            self.progress.value = 100.0 * min(1.0, job["progress"] or 0.0)
+            self.progress.value = 100.0 * min(1.0, job["progress"] or 0.0)  # type: ignore[misc]
             self.tune_button.disabled = active
             self.cancel_button.disabled = not active
             self._show_front(job["front"])
