@@ -172,6 +172,7 @@ class JobManager(Generic[J, E]):
         count = self._storage.interrupt_unfinished(
             self.table,
             [str(s) for s in ACTIVE_STATUSES],
+            str(JobStatus.INTERRUPTED),
             now_iso(),
             f"the server stopped while the {self.noun.split()[-1]} was ",  # "run", "job"
         )

@@ -165,15 +165,16 @@ class Storage:
             self._db.execute(f"DELETE FROM {self._table(table)} WHERE id = ?", (record_id,))
 
     def interrupt_unfinished(
-        self, table: str, statuses: Iterable[str], finished_at: str, error: str
+        self, table: str, statuses: Iterable[str], interrupted: str, finished_at: str, error: str
     ) -> int:
-        """Mark every record in one of `statuses` as `interrupted`; returns how many."""
+        """Set every record in one of `statuses` to status `interrupted`, its error to `error`
+        followed by the old status; returns how many."""
         statuses = list(statuses)
         with self._lock:
             cursor = self._db.execute(
-                f"UPDATE {self._table(table)} SET status = 'interrupted', finished_at = ?, "
+                f"UPDATE {self._table(table)} SET status = ?, finished_at = ?, "
                 f"error = ? || status WHERE status IN ({', '.join('?' for _ in statuses)})",
-                (finished_at, error, *statuses),
+                (interrupted, finished_at, error, *statuses),
             )
         return cursor.rowcount
 

@@ -6,7 +6,9 @@ from typing import Literal
 
 from pydantic import BaseModel, Field
 
-Status = Literal["queued", "running", "paused", "done", "failed", "cancelled", "interrupted"]
+from app.jobs import JobStatus
+
+Status = JobStatus  # serialised as its value: "queued", "running", ...
 Source = Literal["api", "gui"]
 
 
