@@ -1,6 +1,7 @@
-"""The installed `hilare` command: the core subcommands plus `hilare serve`.
+"""`hilare serve [--host H] [--port P] [--data-dir DIR]`: the web app and REST API on uvicorn.
 
-`hilare serve [--host H] [--port P] [--data-dir DIR]` runs the web app and REST API on uvicorn.
+The core's `hilare` command finds `register` through the entry point group
+``hilare.subcommands`` (pyproject.toml), so the app adds `serve` without the core knowing it.
 
 Options override the environment (``HILARE_HOST``, ``HILARE_PORT``, ``HILARE_DATA_DIR``, ...),
 which overrides the defaults (127.0.0.1, 8000, ./hilare-data). The port is bound before the
@@ -15,20 +16,12 @@ import errno
 import os
 import signal
 import socket
-import sys
-from collections.abc import Sequence
 from pathlib import Path
 
 from pydantic import ValidationError
 
 from app.settings import Settings
-from hilare_core.cli import run as run_cli
 from hilare_core.errors import InputError
-
-
-def main(argv: Sequence[str] | None = None) -> None:
-    """Console-script entry point."""
-    sys.exit(run_cli(argv, extra_subcommands=(register,)))
 
 
 def register(subparsers) -> None:

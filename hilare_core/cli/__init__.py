@@ -1,9 +1,12 @@
-"""The `hilare` command. Each subcommand lives in its own module with a `register(subparsers)`."""
+"""The `hilare` command. Each subcommand lives in its own module with a `register(subparsers)`;
+installed packages add theirs under the entry point group ``hilare.subcommands`` (the web app
+adds `serve`)."""
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.metadata
 import sys
 from collections.abc import Callable, Sequence
 from typing import NoReturn
@@ -53,6 +56,15 @@ def run(argv: Sequence[str] | None, extra_subcommands: Sequence[Register] = ()) 
         return 2
 
 
+def installed_subcommands() -> list[Register]:
+    """The `register` functions of the ``hilare.subcommands`` entry points, by name (the first
+    one of a name on sys.path wins)."""
+    points: dict[str, importlib.metadata.EntryPoint] = {}
+    for point in importlib.metadata.entry_points(group="hilare.subcommands"):
+        points.setdefault(point.name, point)
+    return [points[name].load() for name in sorted(points)]
+
+
 def main(argv: Sequence[str] | None = None) -> None:
-    """Console-script entry point."""
-    sys.exit(run(argv))
+    """Console-script entry point: the core subcommands and the installed ones."""
+    sys.exit(run(argv, extra_subcommands=installed_subcommands()))

@@ -12,8 +12,14 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TypeVar
 
-# `hilare` with this interpreter (and its PYTHONPATH), so that the code under test runs.
-HILARE = (sys.executable, "-c", "from app.cli import main; main()")
+# `hilare` with this interpreter (and its PYTHONPATH), so that the code under test runs, with
+# `serve` given directly (an editable install's entry points may be older than the tree).
+HILARE = (
+    sys.executable,
+    "-c",
+    "import sys; from app.cli import register; from hilare_core.cli import run; "
+    "sys.exit(run(sys.argv[1:], extra_subcommands=(register,)))",
+)
 
 T = TypeVar("T")
 
