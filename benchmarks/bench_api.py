@@ -6,7 +6,7 @@ reports `done` (polled every POLL_S over one keep-alive connection). The same ru
 kernel alone (`simulate`, in this process) is printed as the floor the server adds to.
 Prints p50, p95, mean and max; last line: {"p50_ms", "p95_ms"}.
 
-    python benchmarks/bench_api.py [--runs 100]
+    python -m benchmarks.bench_api [--runs 100]    # from the repo root (tests.support)
 """
 
 from __future__ import annotations

@@ -7,7 +7,9 @@ Starts `hilare serve` (temporary data dir), opens the scene, then
 2. plays the "so" preset in real time (speed 1) over REST and counts, for WINDOW_S seconds, the
    animation frames in which the robot node's position changed, and all frames as the baseline.
 
-    python benchmarks/bench_stream.py    # last line: {"pose_hz": ..., "click_p50_ms": ...}
+    python -m benchmarks.bench_stream    # from the repo root (it uses tests.support)
+
+The last line: {"pose_hz": ..., "click_p50_ms": ...}.
 
 Targets: pose_hz >= 50 (viser sends at most ~57 frames/s) and click_p50_ms <= 100.
 """
