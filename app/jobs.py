@@ -12,8 +12,9 @@ How to add a job kind (say, experiments):
 
 1. A storage table with at least ``id, created_at, started_at, finished_at, status, source,
    error`` (`app.storage`).
-2. A subclass of `Job` with the job's validated inputs (and whatever state its worker shares
-   with request threads, guarded by the manager's `_cond`).
+2. A record model, a subclass of `JobRecord` (`app/records.py`: what GET answers and what
+   events carry), and a subclass of `Job` with the job's validated inputs (and whatever state
+   its worker shares with request threads, guarded by the manager's `_cond`).
 3. A subclass of `JobManager` that sets `table`, `noun` and `queue_full`, passes its worker
    pools (`pools={"default": 1}`) to `__init__`, and implements:
    - ``submit(...)``: validate with the core (never by simulating), build the job and its row,
@@ -23,7 +24,8 @@ How to add a job kind (say, experiments):
      ``self._set_final(job, status, error, **fields)`` (with `_cond` held) and may publish
      progress with ``self._set_status(job, job.status, "progress", **fields)``; an exception
      fails the job;
-   - optionally ``_public(row)`` (the stored row as the API shows it), ``_request_cancel(job)``
+   - ``_record(row)``: the stored row as the job's record model (a `JobRecord` subclass in
+     `app.records`), and optionally ``_summary(row)``, ``_request_cancel(job)``
      (how a running job is told to stop; default: `job.cancel` is set, for workers that poll
      it) and ``_on_stop(job)`` (the same at shutdown).
 4. A router in `app/api/` whose request model extends `app.api.models.PathSpec`, and the
@@ -40,9 +42,10 @@ from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import ClassVar, Generic, TypeVar
+from typing import Any, ClassVar, Generic, Literal, TypeVar
 
 import numpy as np
+from pydantic import BaseModel
 
 from app.errors import Conflict, NotFound, QueueFull
 from app.events import EventQueue
@@ -109,6 +112,20 @@ def check_duration(points: np.ndarray, start_pose, v_r_mm_s: float, limit_s: flo
     )
 
 
+class JobRecord(BaseModel):
+    """What every job kind's record holds (a kind's record model, in app.records, adds its own
+    fields); built from the stored row, so it is what GET answers."""
+
+    id: str
+    url: str
+    status: JobStatus
+    source: Literal["api", "gui"]
+    created_at: str
+    started_at: str | None
+    finished_at: str | None
+    error: str | None
+
+
 @dataclass(frozen=True)
 class JobEvent:
     """What subscribers receive: the event `kind`, the job id and the record as `get` returns it.
@@ -120,7 +137,7 @@ class JobEvent:
 
     kind: str
     job_id: str
-    record: dict | None = None
+    record: Any = None  # the job's record (a JobRecord subclass), or None
 
 
 @dataclass(eq=False)
@@ -137,9 +154,10 @@ class Job:
 
 J = TypeVar("J", bound=Job)
 E = TypeVar("E", bound=JobEvent)
+R = TypeVar("R", bound="JobRecord")
 
 
-class JobManager(Generic[J, E]):
+class JobManager(Generic[J, E, R]):
     """Queues, worker threads, status changes and subscribers of one kind of job."""
 
     table: ClassVar[str]  # the storage table
@@ -207,23 +225,23 @@ class JobManager(Generic[J, E]):
 
     # Reading -------------------------------------------------------------------------------
 
-    def get(self, job_id: str) -> dict:
+    def get(self, job_id: str) -> R:
         """The job's record as the API shows it."""
         row = self._storage.get(self.table, job_id)
         if row is None:
             raise NotFound(f"no {self.noun} {job_id!r}")
         with self._cond:
-            return self._public(row)
+            return self._record(row)
 
-    def list(self, limit: int = 50, offset: int = 0) -> tuple[list[dict], int]:
-        """(records newest first, total number of jobs)."""
+    def list(self, limit: int = 50, offset: int = 0) -> tuple[list[Any], int]:
+        """(records, or summaries, newest first; total number of jobs)."""
         rows, total = self._storage.page(self.table, limit, offset, self._list_columns())
         with self._cond:
-            return [self._public(row) for row in rows], total
+            return [self._summary(row) for row in rows], total
 
     # Control -------------------------------------------------------------------------------
 
-    def cancel(self, job_id: str) -> dict:
+    def cancel(self, job_id: str) -> R:
         """Cancel a queued job, or ask a running one to stop and wait until it has."""
         with self._cond:
             job = self._active_job(job_id, "cancel", ACTIVE_STATUSES)
@@ -234,10 +252,8 @@ class JobManager(Generic[J, E]):
             self._cond.notify_all()
         job.finished.wait()
         record = self.get(job_id)
-        if record["status"] != JobStatus.CANCELLED:
-            raise Conflict(
-                f"{self.noun} {job_id} ended as {record['status']} before it was cancelled"
-            )
+        if record.status != JobStatus.CANCELLED:
+            raise Conflict(f"{self.noun} {job_id} ended as {record.status} before it was cancelled")
         return record
 
     # Subscribers ---------------------------------------------------------------------------
@@ -261,9 +277,13 @@ class JobManager(Generic[J, E]):
         """Do the job on a worker thread and end it with `_set_final`."""
         raise NotImplementedError
 
-    def _public(self, row: dict) -> dict:
+    def _record(self, row: dict) -> R:
         """A stored row as the API shows it (called with `_cond` held)."""
-        return row
+        raise NotImplementedError
+
+    def _summary(self, row: dict) -> Any:
+        """A row of `list` (its `_list_columns`) as the API lists it (`_cond` held)."""
+        return self._record(row)
 
     def _list_columns(self) -> tuple[str, ...]:
         """The columns `list` reads."""
@@ -278,13 +298,13 @@ class JobManager(Generic[J, E]):
         """The server stops: tell an active job to end as soon as it can (`_cond` held)."""
         job.cancel.set()
 
-    def _event(self, kind: str, job_id: str, record: dict | None) -> E:
+    def _event(self, kind: str, job_id: str, record: R | None) -> E:
         """The event subscribers receive for a status change."""
         return JobEvent(kind, job_id, record)  # type: ignore[return-value]
 
     # For subclasses ------------------------------------------------------------------------
 
-    def _enqueue(self, job: J, row: dict) -> dict:
+    def _enqueue(self, job: J, row: dict) -> R:
         """Store a validated job and queue it in its pool; returns its record (`queued`)."""
         with self._cond:
             if self._stopping:
@@ -301,12 +321,12 @@ class JobManager(Generic[J, E]):
     def _active_job(self, job_id: str, action: str, statuses) -> J:
         """The active job, or Conflict unless it is in one of `statuses` (`_cond` held)."""
         job = self._active.get(job_id)
-        status = job.status if job else self.get(job_id)["status"]
+        status = job.status if job else self.get(job_id).status
         if job is None or status not in statuses:
             raise Conflict(f"cannot {action} {self.noun} {job_id}: it is {status}")
         return job
 
-    def _set_status(self, job: J, status: JobStatus, event: str, **fields) -> dict:
+    def _set_status(self, job: J, status: JobStatus, event: str, **fields) -> R:
         """Store the status and fields, publish `event` with the new record, return it
         (`_cond` held). A final status retires the job and wakes whoever waits for it."""
         job.status = status
@@ -318,7 +338,7 @@ class JobManager(Generic[J, E]):
         self._events.put(self._event(event, job.id, record))
         return record
 
-    def _set_final(self, job: J, status: JobStatus, error: str | None, **fields) -> dict:
+    def _set_final(self, job: J, status: JobStatus, error: str | None, **fields) -> R:
         """End the job: `finished` event, finished_at stamped (`_cond` held)."""
         return self._set_status(
             job, status, "finished", finished_at=now_iso(), error=error, **fields

@@ -61,6 +61,7 @@ from app.jobs import (
     resolve_path,
 )
 from app.playback import Pose, RunningMetrics
+from app.records import RunRecord, RunSummary
 from app.storage import Storage, now_iso
 from hilare_core.controller import ControllerParams
 from hilare_core.errors import require, require_finite
@@ -136,7 +137,7 @@ def _merge_poses(last: RunEvent, new: RunEvent) -> RunEvent | None:
     return replace(new, pose=replace(new.pose, trail_xy_mm=trail))
 
 
-class RunManager(JobManager[Run, RunEvent]):
+class RunManager(JobManager[Run, RunEvent, RunRecord]):
     """Batch workers, the realtime player, pause and resume, logs and deletion of runs."""
 
     table = "runs"
@@ -171,7 +172,7 @@ class RunManager(JobManager[Run, RunEvent]):
         realtime: bool = False,
         speed: float = 1.0,
         source: str = "api",
-    ) -> dict:
+    ) -> RunRecord:
         """Validate and queue a run; returns its record (status `queued`).
 
         Args:
@@ -223,15 +224,15 @@ class RunManager(JobManager[Run, RunEvent]):
     def result(self, run_id: str) -> SimulationResult:
         """A stored run with its logged trace (cut where a cancelled run stopped)."""
         record = self._with_log(run_id)
-        robot, params = apply_assignments(record["params"], RobotSpec(), ControllerParams())
+        robot, params = apply_assignments(record.params, RobotSpec(), ControllerParams())
         return SimulationResult(
-            waypoints=np.array(record["waypoints"], dtype=np.float64),
-            start_pose=tuple(record["start_pose"]),
+            waypoints=np.array(record.waypoints, dtype=np.float64),
+            start_pose=record.start_pose,
             robot=robot,
             params=params,
-            velocity_window_s=record["velocity_window_s"],
+            velocity_window_s=record.velocity_window_s,
             trace=self._storage.load_trace(run_id),
-            metrics=record["metrics"],
+            metrics=record.metrics or {},
         )
 
     def log_path(self, run_id: str, fmt: str) -> Path:
@@ -243,7 +244,7 @@ class RunManager(JobManager[Run, RunEvent]):
 
     # Control -------------------------------------------------------------------------------
 
-    def pause(self, run_id: str) -> dict:
+    def pause(self, run_id: str) -> RunRecord:
         """Hold a running realtime run's playback."""
         with self._cond:
             run = self._realtime_run(run_id, "pause", {JobStatus.RUNNING})
@@ -251,7 +252,7 @@ class RunManager(JobManager[Run, RunEvent]):
             run.paused = True
             return self._set_status(run, JobStatus.PAUSED, "status")
 
-    def resume(self, run_id: str) -> dict:
+    def resume(self, run_id: str) -> RunRecord:
         """Continue a paused run's playback."""
         with self._cond:
             run = self._active_job(run_id, "resume", {JobStatus.PAUSED})
@@ -264,15 +265,15 @@ class RunManager(JobManager[Run, RunEvent]):
     def delete(self, run_id: str) -> None:
         """Remove a finished run's record and log files."""
         record = self.get(run_id)
-        if record["status"] not in FINAL_STATUSES:
-            raise Conflict(f"run {run_id} is {record['status']}; cancel it before deleting it")
+        if record.status not in FINAL_STATUSES:
+            raise Conflict(f"run {run_id} is {record.status}; cancel it before deleting it")
         self._storage.delete("runs", run_id)
         self._storage.delete_logs(run_id)
         self._events.put(RunEvent("deleted", run_id, record))
 
     # Hooks of the job lifecycle ------------------------------------------------------------
 
-    def _event(self, kind: str, job_id: str, record: dict | None) -> RunEvent:
+    def _event(self, kind: str, job_id: str, record: RunRecord | None) -> RunEvent:
         return RunEvent(kind, job_id, record)
 
     def _list_columns(self) -> tuple[str, ...]:
@@ -293,8 +294,14 @@ class RunManager(JobManager[Run, RunEvent]):
         else:
             self._finish(job, JobStatus.DONE, job.simulate())
 
+    def _record(self, row: dict) -> RunRecord:
+        return RunRecord.model_validate(self._public(row))
+
+    def _summary(self, row: dict) -> RunSummary:
+        return RunSummary.model_validate(self._public(row))
+
     def _public(self, row: dict) -> dict:
-        """A stored row as the API shows it: plus url, log links and progress; no `seq`."""
+        """A stored row plus url, log links and progress."""
         run_id = row["id"]
         url = f"/api/runs/{run_id}"
         run = self._active.get(run_id)
@@ -382,8 +389,8 @@ class RunManager(JobManager[Run, RunEvent]):
             raise Conflict(f"cannot {action} run {run_id}: it is a batch run, not a realtime one")
         return run
 
-    def _with_log(self, run_id: str) -> dict:
+    def _with_log(self, run_id: str) -> RunRecord:
         record = self.get(run_id)
-        if record["log_rows"] is None:
-            raise Conflict(f"run {run_id} is {record['status']} and has no log")
+        if record.log_rows is None:
+            raise Conflict(f"run {run_id} is {record.status} and has no log")
         return record

@@ -35,6 +35,7 @@ from app.jobs import (
     check_source,
     resolve_path,
 )
+from app.records import TuneRecord
 from app.storage import Storage, now_iso
 from hilare_core.controller import ControllerParams
 from hilare_core.errors import require
@@ -60,7 +61,7 @@ def _merge_progress(last: JobEvent, new: JobEvent) -> JobEvent | None:
     return new if same else None
 
 
-class TuneManager(JobManager[TuneJob, JobEvent]):
+class TuneManager(JobManager[TuneJob, JobEvent, TuneRecord]):
     """The queue and worker thread of tuning jobs; the jobs' state lives in storage."""
 
     table = "tune_jobs"
@@ -87,7 +88,7 @@ class TuneManager(JobManager[TuneJob, JobEvent]):
         start_pose=None,
         source: str = "api",
         **options,
-    ) -> dict:
+    ) -> TuneRecord:
         """Validate and queue a tuning job on one path; returns its record (status `queued`).
 
         Args:
@@ -171,15 +172,17 @@ class TuneManager(JobManager[TuneJob, JobEvent]):
                 hypervolume=progress.hypervolume,
             )
 
-    def _public(self, row: dict) -> dict:
+    def _record(self, row: dict) -> TuneRecord:
         """A stored row as the API shows it: the request's fields flattened, `evaluations`
         done."""
         request = row.pop("request")
         done = row.pop("evaluations_done")
-        return {
-            **row,
-            **request,
-            "url": f"/api/tune/{row['id']}",
-            "evaluations_total": request["evaluations"],
-            "evaluations": done,
-        }
+        return TuneRecord.model_validate(
+            {
+                **row,
+                **request,
+                "url": f"/api/tune/{row['id']}",
+                "evaluations_total": request["evaluations"],
+                "evaluations": done,
+            }
+        )

@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Literal
-
 from pydantic import BaseModel, Field
 
 from app.jobs import JobStatus
 
 Status = JobStatus  # serialised as its value: "queued", "running", ...
-Source = Literal["api", "gui"]
 
 
 class PathSpec(BaseModel):

@@ -9,8 +9,9 @@ from fastapi.responses import FileResponse
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.api import run_manager
-from app.api.models import JobCreated, PathSpec, Source, Status
+from app.api.models import JobCreated, PathSpec
 from app.errors import ERROR_RESPONSES
+from app.records import RunRecord, RunSummary
 from app.runs import MAX_SPEED, MIN_SPEED, RunManager
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
 
@@ -51,37 +52,6 @@ class RunRequest(PathSpec):
     )
 
 
-class RunSummary(BaseModel):
-    """A run as GET /api/runs lists it."""
-
-    id: str
-    url: str
-    status: Status
-    source: Source
-    realtime: bool
-    speed: float
-    preset: str | None
-    created_at: str
-    started_at: str | None
-    finished_at: str | None
-    metrics: dict[str, Any] | None = Field(
-        description="same keys and values as `hilare simulate --json`; null until it ends"
-    )
-    error: str | None
-    log_rows: int | None = Field(description="rows (1 ms ticks) of the log; null: no log")
-    logs: dict[str, str] | None = Field(description="URLs of the CSV and JSON logs")
-    progress: float | None = Field(description="0-1 while queued, running, paused, done")
-
-
-class RunRecord(RunSummary):
-    """The whole record: the summary plus the run's inputs as resolved."""
-
-    waypoints: list[tuple[float, float]]
-    start_pose: tuple[float, float, float]
-    params: dict[str, float] = Field(description="every controller and robot field")
-    velocity_window_s: float
-
-
 class RunList(BaseModel):
     runs: list[RunSummary]
     total: int
@@ -104,7 +74,7 @@ _CONTROL_RESPONSES: dict[int | str, dict[str, Any]] = {
     responses={422: ERROR_RESPONSES[422], 409: ERROR_RESPONSES[409], 429: ERROR_RESPONSES[429]},
     summary="Submit a run",
 )
-def submit_run(request: RunRequest, response: Response, runs: RunManager = Manager) -> dict:
+def submit_run(request: RunRequest, response: Response, runs: RunManager = Manager) -> RunRecord:
     """Queue a batch or realtime run; poll its `url` until `status` is `done`."""
     record = runs.submit(
         request.waypoints,
@@ -116,7 +86,7 @@ def submit_run(request: RunRequest, response: Response, runs: RunManager = Manag
         speed=request.speed,
         source="api",
     )
-    response.headers["Location"] = record["url"]
+    response.headers["Location"] = record.url
     return record
 
 
@@ -132,7 +102,7 @@ def list_runs(
 
 
 @router.get("/{run_id}", response_model=RunRecord, responses=_ID_RESPONSES, summary="One run")
-def get_run(run_id: str, runs: RunManager = Manager) -> dict:
+def get_run(run_id: str, runs: RunManager = Manager) -> RunRecord:
     """The whole record with `metrics` once the run has ended."""
     return runs.get(run_id)
 
@@ -171,7 +141,7 @@ def get_log_json(run_id: str, runs: RunManager = Manager) -> FileResponse:
     responses=_CONTROL_RESPONSES,
     summary="Pause a realtime run",
 )
-def pause_run(run_id: str, runs: RunManager = Manager) -> dict:
+def pause_run(run_id: str, runs: RunManager = Manager) -> RunRecord:
     """Hold a running realtime run's playback (409 for other runs)."""
     return runs.pause(run_id)
 
@@ -182,7 +152,7 @@ def pause_run(run_id: str, runs: RunManager = Manager) -> dict:
     responses=_CONTROL_RESPONSES,
     summary="Resume a paused run",
 )
-def resume_run(run_id: str, runs: RunManager = Manager) -> dict:
+def resume_run(run_id: str, runs: RunManager = Manager) -> RunRecord:
     """Continue a paused run where it was."""
     return runs.resume(run_id)
 
@@ -193,7 +163,7 @@ def resume_run(run_id: str, runs: RunManager = Manager) -> dict:
     responses=_CONTROL_RESPONSES,
     summary="Cancel a queued or realtime run",
 )
-def cancel_run(run_id: str, runs: RunManager = Manager) -> dict:
+def cancel_run(run_id: str, runs: RunManager = Manager) -> RunRecord:
     """Cancel a queued run, or stop a realtime run keeping its log up to there."""
     return runs.cancel(run_id)
 

@@ -6,8 +6,9 @@ from fastapi import APIRouter, Depends, Query, Response
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.api import tune_manager
-from app.api.models import JobCreated, PathSpec, Source, Status
+from app.api.models import JobCreated, PathSpec
 from app.errors import ERROR_RESPONSES
+from app.records import TuneRecord
 from app.tuning_jobs import TUNING_DEFAULTS, TuneManager
 
 router = APIRouter(prefix="/api/tune", tags=["tune"])
@@ -40,35 +41,6 @@ class TuneRequest(PathSpec):
     )
 
 
-class FrontPoint(BaseModel):
-    params: dict[str, float] = Field(description="k1, k2, k3, v_max_mm_s, omega_max_rad_s")
-    objectives: dict[str, float] = Field(description="avg cross-track [mm], velocity [mm/s] error")
-
-
-class TuneRecord(BaseModel):
-    id: str
-    url: str
-    status: Status
-    source: Source
-    created_at: str
-    started_at: str | None
-    finished_at: str | None
-    algorithm: str
-    particles: int
-    seed: int
-    velocity_metric: str
-    preset: str | None
-    waypoints: list[tuple[float, float]]
-    start_pose: tuple[float, float, float]
-    progress: float = Field(description="0-1")
-    evaluations: int = Field(description="simulations run so far")
-    evaluations_total: int = Field(description="the budget")
-    front: list[FrontPoint] = Field(description="non-dominated points, by cross-track error")
-    hypervolume: float | None
-    reference_point: dict[str, float] | None
-    error: str | None
-
-
 class TuneList(BaseModel):
     jobs: list[TuneRecord]
     total: int
@@ -86,10 +58,12 @@ Manager = Depends(tune_manager)
     responses={422: ERROR_RESPONSES[422], 409: ERROR_RESPONSES[409], 429: ERROR_RESPONSES[429]},
     summary="Start a tuning job",
 )
-def submit_tuning(request: TuneRequest, response: Response, tuner: TuneManager = Manager) -> dict:
+def submit_tuning(
+    request: TuneRequest, response: Response, tuner: TuneManager = Manager
+) -> TuneRecord:
     """Queue a tuning job; poll its `url` for progress and the front."""
     record = tuner.submit(**request.model_dump(), source="api")
-    response.headers["Location"] = record["url"]
+    response.headers["Location"] = record.url
     return record
 
 
@@ -109,7 +83,7 @@ def list_tunings(
     responses={404: ERROR_RESPONSES[404]},
     summary="A tuning job's progress and front",
 )
-def get_tuning(job_id: str, tuner: TuneManager = Manager) -> dict:
+def get_tuning(job_id: str, tuner: TuneManager = Manager) -> TuneRecord:
     return tuner.get(job_id)
 
 
@@ -119,6 +93,6 @@ def get_tuning(job_id: str, tuner: TuneManager = Manager) -> dict:
     responses={404: ERROR_RESPONSES[404], 409: ERROR_RESPONSES[409]},
     summary="Cancel a tuning job",
 )
-def cancel_tuning(job_id: str, tuner: TuneManager = Manager) -> dict:
+def cancel_tuning(job_id: str, tuner: TuneManager = Manager) -> TuneRecord:
     """Stop the job after its current iteration; it keeps the front found so far."""
     return tuner.cancel(job_id)

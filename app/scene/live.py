@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.playback import Pose
+from app.records import RunRecord
 from app.runs import RunEvent
 
 # Trail points closer than this to the previous one are dropped [mm] (the dots drawn are
@@ -92,7 +93,7 @@ class LivePlayback:
     """The realtime run the scene follows (the newest to start) and what it has shown."""
 
     run_id: str | None = None
-    record: dict | None = None
+    record: RunRecord | None = None
     pose: Pose | None = None
     trail: Trail = field(default_factory=Trail)
     cross_track: PlotSeries = field(default_factory=PlotSeries)
@@ -104,7 +105,7 @@ class LivePlayback:
 
     def apply(self, event: RunEvent) -> bool:
         """Take one RunManager event; True if it concerns the followed run (or starts one)."""
-        if event.kind == "started" and event.record and event.record["realtime"]:
+        if event.kind == "started" and event.record and event.record.realtime:
             self.run_id = event.job_id
             self.record = event.record
             self.pose = None
@@ -130,4 +131,4 @@ class LivePlayback:
 
     @property
     def status(self) -> str | None:
-        return None if self.record is None else self.record["status"]
+        return None if self.record is None else self.record.status

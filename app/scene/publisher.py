@@ -20,6 +20,7 @@ import numpy as np
 from app.errors import Conflict
 from app.jobs import ACTIVE_STATUSES, FINAL_STATUSES
 from app.playback import Pose
+from app.records import RunRecord
 from app.runs import RunEvent, RunManager
 from app.scene.layers import SceneLayers
 from app.scene.live import LivePlayback
@@ -41,7 +42,7 @@ class PlotUpdate:
         status_changed: the record's status changed.
     """
 
-    record: dict
+    record: RunRecord
     pose: Pose | None
     cross_track: tuple[np.ndarray, np.ndarray]
     velocity: tuple[np.ndarray, np.ndarray]
@@ -154,8 +155,8 @@ class Publisher:
             pose = playback.pose if playback.pose_dirty else None
             playback.restarted = playback.pose_dirty = False
         if restarted and record is not None:
-            own = self._drawn_waypoints() == record["waypoints"]
-            self._layers.start_run_layer(record["waypoints"], record["params"]["d_t_mm"], own)
+            own = self._drawn_waypoints() == [list(p) for p in record.waypoints]
+            self._layers.start_run_layer(record.waypoints, record.params["d_t_mm"], own)
             self._target_index = None
         if pose is None or record is None:
             return
@@ -163,7 +164,7 @@ class Publisher:
             self._layers.place_robot(pose.x_mm, pose.y_mm, pose.theta_rad)
             if pose.waypoint_index != self._target_index:
                 self._target_index = pose.waypoint_index
-                waypoints = record["waypoints"]
+                waypoints = record.waypoints
                 self._layers.move_target(waypoints[min(pose.waypoint_index, len(waypoints) - 1)])
 
     def _publish_trail(self) -> None:

@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 import shapely
 
+from app.jobs import JobStatus
 from app.playback import Pose
+from app.records import RunRecord
 from app.runs import RunEvent
 from app.scene import geometry
 from app.scene.live import LivePlayback, PlotSeries, Trail
@@ -465,17 +467,43 @@ def _pose(t_s: float, x_mm: float) -> Pose:
     )
 
 
+def _record(run_id: str) -> RunRecord:
+    """A running realtime run's record, as RunManager.get gives it."""
+    return RunRecord(
+        id=run_id,
+        url=f"/api/runs/{run_id}",
+        status=JobStatus.RUNNING,
+        source="api",
+        created_at="2026-01-01T00:00:00.000+00:00",
+        started_at="2026-01-01T00:00:00.010+00:00",
+        finished_at=None,
+        error=None,
+        realtime=True,
+        speed=1.0,
+        preset=None,
+        metrics=None,
+        log_rows=None,
+        logs=None,
+        progress=0.0,
+        waypoints=[(0.0, 0.0), (100.0, 0.0)],
+        start_pose=(0.0, 0.0, 0.0),
+        params={"d_t_mm": 27.0},
+        velocity_window_s=0.05,
+    )
+
+
 def test_playback_follows_the_newest_realtime_run():
     playback = LivePlayback()
-    record = {"status": "running", "realtime": True, "waypoints": [[0, 0], [100, 0]]}
-    assert not playback.apply(RunEvent("started", "batch", {**record, "realtime": False}))
+    record = _record("a")
+    batch = record.model_copy(update={"id": "batch", "realtime": False})
+    assert not playback.apply(RunEvent("started", "batch", batch))
     assert playback.apply(RunEvent("started", "a", record))
     assert playback.apply(RunEvent("pose", "a", pose=_pose(0.01, 10)))
     assert playback.apply(RunEvent("pose", "a", pose=_pose(0.1, 20)))
     assert not playback.apply(RunEvent("pose", "other", pose=_pose(0.2, 90)))
     assert playback.pose.x_mm == 20
     assert len(playback.cross_track) == 2 and len(playback.velocity) == 1
-    assert playback.apply(RunEvent("finished", "a", {**record, "status": "done"}))
+    assert playback.apply(RunEvent("finished", "a", record.model_copy(update={"status": "done"})))
     assert playback.status == "done"
-    assert playback.apply(RunEvent("started", "b", record))
+    assert playback.apply(RunEvent("started", "b", record.model_copy(update={"id": "b"})))
     assert playback.run_id == "b" and playback.pose is None and len(playback.cross_track) == 0

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import pytest
 
-from app.jobs import JobEvent
+from app.jobs import JobEvent, JobStatus
+from app.records import TuneRecord
 from app.scene.panels.gains import GAIN_FIELDS, GainsPanel
 from app.scene.panels.past_runs import PastRunsPanel
 from app.scene.panels.path import PathPanel
@@ -69,15 +70,15 @@ def test_run_plays_the_drawn_path_with_the_panels_gains(scene, client, wait_unti
     run.speed.value = 50
     press(run.run_button)
     records, total = scene.runs.list()
-    assert total == 1 and records[0]["source"] == "gui" and records[0]["realtime"]
-    record = scene.runs.get(records[0]["id"])
-    assert record["params"]["v_r_mm_s"] == 45.0 and record["speed"] == 50.0
+    assert total == 1 and records[0].source == "gui" and records[0].realtime
+    record = scene.runs.get(records[0].id)
+    assert record.params["v_r_mm_s"] == 45.0 and record.speed == 50.0
     wait_until(lambda: run.metrics.content.startswith("**done**"), "the metrics of the run")
-    assert run.download.visible and run.shown_run == record["id"]
+    assert run.download.visible and run.shown_run == record.id
     assert run.pause_button.disabled and run.stop_button.disabled
     past = next(p for p in scene.panels if isinstance(p, PastRunsPanel))
-    wait_until(lambda: any(record["id"][:6] in o for o in past.choice.options), "the runs list")
-    past.choice.value = next(o for o in past.choice.options if record["id"][:6] in o)
+    wait_until(lambda: any(record.id[:6] in o for o in past.choice.options), "the runs list")
+    past.choice.value = next(o for o in past.choice.options if record.id[:6] in o)
     press(past.show_button)
     assert scene.server.scene.get_handle_by_name("/past/trail") is not None
 
@@ -90,14 +91,29 @@ def test_a_tuning_front_fills_the_choice_and_its_gains_can_be_used(scene):
             "objectives": {"cte": 1.25, "vel": 3.5},
         },
     ]
-    job = {
-        "status": "running",
-        "progress": 0.5,
-        "front": front,
-        "evaluations": 20,
-        "evaluations_total": 40,
-        "error": None,
-    }
+    job = TuneRecord(
+        id="job-1",
+        url="/api/tune/job-1",
+        status=JobStatus.RUNNING,
+        source="api",
+        created_at="2026-01-01T00:00:00.000+00:00",
+        started_at="2026-01-01T00:00:00.010+00:00",
+        finished_at=None,
+        error=None,
+        algorithm="mopso",
+        particles=20,
+        seed=0,
+        velocity_metric="avg_linear_velocity_error_mm_s",
+        preset=None,
+        waypoints=SHORT,
+        start_pose=(200.0, 200.0, 0.0),
+        progress=0.5,
+        evaluations=20,
+        evaluations_total=40,
+        front=front,
+        hypervolume=None,
+        reference_point=None,
+    )
     tune.on_tune_event(JobEvent("started", "job-1", job))
     assert tune.progress.value == 50.0
     assert tune.tune_button.disabled and not tune.cancel_button.disabled
@@ -107,5 +123,9 @@ def test_a_tuning_front_fills_the_choice_and_its_gains_can_be_used(scene):
     press(tune.use_point_button)
     gains = next(p for p in scene.panels if isinstance(p, GainsPanel))
     assert gains.params()["k2"] == 2.0 and gains.params()["omega_max_rad_s"] == 2.0
-    tune.on_tune_event(JobEvent("finished", "job-1", {**job, "status": "done", "progress": 1.0}))
+    tune.on_tune_event(
+        JobEvent(
+            "finished", "job-1", job.model_copy(update={"status": JobStatus.DONE, "progress": 1.0})
+        )
+    )
     assert not tune.tune_button.disabled and tune.cancel_button.disabled

@@ -7,6 +7,7 @@ import threading
 import viser
 
 from app.errors import NotFound
+from app.records import RunSummary
 from app.runs import RunEvent
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.controls import button
@@ -15,12 +16,12 @@ from app.scene.panels.run import RunPanel
 RUNS_LISTED = 20
 
 
-def run_label(record: dict) -> str:
+def run_label(record: RunSummary) -> str:
     """How a run is listed: start time, preset or source, status, cross-track error, id."""
-    cte = (record.get("metrics") or {}).get("avg_cross_track_error_mm")
+    cte = (record.metrics or {}).get("avg_cross_track_error_mm")
     return (
-        f"{record['created_at'][11:19]} {record['preset'] or record['source']} "
-        f"{record['status']}{'' if cte is None else f' {cte:.2f} mm'} · {record['id'][:6]}"
+        f"{record.created_at[11:19]} {record.preset or record.source} "
+        f"{record.status}{'' if cte is None else f' {cte:.2f} mm'} · {record.id[:6]}"
     )
 
 
@@ -53,7 +54,7 @@ class PastRunsPanel(Panel):
     def refresh(self) -> None:
         """List the newest runs that have a log."""
         records, _ = self.ctx.runs.list(limit=RUNS_LISTED)
-        labels = {run_label(r): r["id"] for r in records if r.get("log_rows") is not None}
+        labels = {run_label(r): r.id for r in records if r.log_rows is not None}
         self._labels = labels
         self.choice.options = list(labels) or ["–"]
 

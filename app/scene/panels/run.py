@@ -9,6 +9,7 @@ import viser.uplot
 from app.errors import Conflict
 from app.jobs import ACTIVE_STATUSES, FINAL_STATUSES, JobStatus
 from app.playback import Pose
+from app.records import RunSummary
 from app.runs import MAX_SPEED, MIN_SPEED
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.controls import actions, button
@@ -42,10 +43,10 @@ def live_text(status: str, pose: Pose) -> str:
     )
 
 
-def final_text(record: dict) -> str:
+def final_text(record: RunSummary) -> str:
     """The status and metrics of a run that has ended."""
-    metrics = record.get("metrics")
-    head = f"**{record['status']}**" + (f": {record['error']}" if record.get("error") else "")
+    metrics = record.metrics
+    head = f"**{record.status}**" + (f": {record.error}" if record.error else "")
     if not metrics:
         return head
     reached = "reached the goal" if metrics["reached_goal"] else "did not reach the goal"
@@ -105,10 +106,10 @@ class RunPanel(Panel):
         )
         self.download.visible = False
 
-    def show_record(self, record: dict) -> None:
+    def show_record(self, record: RunSummary) -> None:
         """Refer the metrics and the downloads to this finished run."""
-        if record.get("log_rows") is not None:
-            self.shown_run = record["id"]
+        if record.log_rows is not None:
+            self.shown_run = record.id
             self.download.visible = True
         self.metrics.content = final_text(record)
 
@@ -119,7 +120,7 @@ class RunPanel(Panel):
             return
         self.cte_plot.data = plot_data(*update.cross_track)
         self.velocity_plot.data = plot_data(*update.velocity)
-        record, status = update.record, update.record["status"]
+        record, status = update.record, update.record.status
         if update.status_changed:
             self.pause_button.disabled = self.stop_button.disabled = status not in ACTIVE_STATUSES
             self.pause_button.label = "Resume" if status == JobStatus.PAUSED else "Pause"

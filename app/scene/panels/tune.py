@@ -10,6 +10,7 @@ import viser.uplot
 
 from app.errors import Conflict
 from app.jobs import ACTIVE_STATUSES, JobEvent, JobStatus
+from app.records import FrontPoint, TuneRecord
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.controls import button, notify
 from app.scene.panels.gains import GainsPanel
@@ -27,7 +28,7 @@ class TunePanel(Panel):
         gui = ctx.gui
         self._lock = threading.Lock()
         self._job: str | None = None  # the tuning job the tab shows
-        self._front: list[dict] = []
+        self._front: list[FrontPoint] = []
         self.evaluations = gui.add_number(
             "Evaluations",
             DEFAULT_TUNE_EVALUATIONS,
@@ -66,30 +67,30 @@ class TunePanel(Panel):
 
     def on_tune_event(self, event: JobEvent) -> None:
         """TuneManager events (its delivery thread): show the newest job's progress and front."""
-        job = event.record
+        job: TuneRecord | None = event.record
         with self._lock:
             if event.kind == "started":
                 self._job = event.job_id
             if event.job_id != self._job or job is None:
                 return
-            active = job["status"] in ACTIVE_STATUSES
-            self.progress.value = 100.0 * min(1.0, job["progress"] or 0.0)  # type: ignore[misc]
+            active = job.status in ACTIVE_STATUSES
+            self.progress.value = 100.0 * min(1.0, job.progress)  # type: ignore[misc]
             self.tune_button.disabled = active
             self.cancel_button.disabled = not active
-            self._show_front(job["front"])
-            if job["status"] == JobStatus.FAILED:
-                self.status.content = f"**failed**: {job['error']}"
+            self._show_front(job.front)
+            if job.status == JobStatus.FAILED:
+                self.status.content = f"**failed**: {job.error}"
             else:
                 self.status.content = (
-                    f"**{job['status']}** · {job['evaluations']} of {job['evaluations_total']} "
-                    f"evaluations · {len(job['front'])} points on the front"
+                    f"**{job.status}** · {job.evaluations} of {job.evaluations_total} "
+                    f"evaluations · {len(job.front)} points on the front"
                 )
 
-    def _show_front(self, front: list[dict]) -> None:
+    def _show_front(self, front: list[FrontPoint]) -> None:
         self._front = front
         if not front:
             return
-        objectives = np.array([list(p["objectives"].values()) for p in front])
+        objectives = np.array([list(p.objectives.values()) for p in front])
         self.front_plot.data = plot_data(objectives[:, 0], objectives[:, 1])
         self.front_choice.options = [
             f"{i + 1}: {f[0]:.2f} mm, {f[1]:.2f} mm/s" for i, f in enumerate(objectives)
@@ -116,6 +117,6 @@ class TunePanel(Panel):
     def _on_use_point(self, event) -> None:
         with self._lock:
             index = int(self.front_choice.value.split(":")[0]) - 1
-            params = self._front[index]["params"]
+            params = self._front[index].params
         self.ctx.panel(GainsPanel).set_gains(params)
         notify(event.client, "Gains set", "from the Pareto front; press Run to try them")
