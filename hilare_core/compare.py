@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import Any
 
 from hilare_core.errors import require
 from hilare_core.metrics import METRIC_KEYS
@@ -29,15 +30,15 @@ def compare_metrics(runs: Mapping[str, Mapping], reference: str | None = None) -
     reference = ids[0] if reference is None else reference
     require(reference in runs, "reference", f"must be one of the compared runs, got {reference!r}")
     extra = sorted({key for m in runs.values() for key in m} - set(METRIC_KEYS))
-    table = {}
+    table: dict[str, dict] = {}
     for key in (*METRIC_KEYS, *extra):
-        values = [runs[i].get(key) for i in ids]
-        base = runs[reference].get(key)
+        values: list = [runs[i].get(key) for i in ids]
+        base: Any = runs[reference].get(key)
+        difference: list | None = None
+        relative: list | None = None
         if _is_number(base) and any(_is_number(v) for v in values):
             difference = [v - base if _is_number(v) else None for v in values]
             relative = [None if d is None or base == 0 else d / abs(base) for d in difference]
-        else:
-            difference = relative = None
         table[key] = {"values": values, "difference": difference, "relative_difference": relative}
     return {"runs": ids, "reference": reference, "metrics": table}
 

@@ -67,15 +67,19 @@ class MonteCarloResult:
         the sample standard deviation and the 95 % confidence interval of the mean (Student's t)
         of each key of STATISTIC_KEYS. std and ci95 are None with a single run."""
         n = len(self.metrics)
-        mean, std, ci95 = {}, {}, {}
+        mean: dict[str, float | None] = {}
+        std: dict[str, float | None] = {}
+        ci95: dict[str, list[float] | None] = {}
         t = stats.t.ppf(0.975, n - 1) if n > 1 else math.nan
         for key in STATISTIC_KEYS:
             values = self.values(key)
-            mean[key] = float(np.mean(values)) if n else None
-            if n > 1:
-                std[key] = float(np.std(values, ddof=1))
-                half = t * std[key] / math.sqrt(n)
-                ci95[key] = [mean[key] - half, mean[key] + half]
+            average = float(np.mean(values)) if n else None
+            mean[key] = average
+            if n > 1 and average is not None:
+                spread = float(np.std(values, ddof=1))
+                std[key] = spread
+                half = t * spread / math.sqrt(n)
+                ci95[key] = [average - half, average + half]
             else:
                 std[key] = ci95[key] = None
         return {

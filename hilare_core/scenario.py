@@ -207,7 +207,7 @@ def _text(value, name: str) -> str:
 
 def scenario_document(scenario: Scenario) -> dict:
     """The scenario as its JSON object, every parameter written out (keys in _KEYS order)."""
-    document = {"format_version": FORMAT_VERSION}
+    document: dict[str, object] = {"format_version": FORMAT_VERSION}
     if scenario.name:
         document["name"] = scenario.name
     if scenario.description:

@@ -21,11 +21,11 @@ from hilare_core.disturbance import (
     get_disturbance,
     validate_seed,
 )
-from hilare_core.errors import require, require_finite
-from hilare_core.metrics import SUMMARY_FIELDS, cross_track_error, metrics_dict, path_length_mm
-from hilare_core.paths import default_start_pose, validate_start_pose, validate_waypoints
+from hilare_core.errors import require
+from hilare_core.metrics import SUMMARY_FIELDS, cross_track_error, metrics_dict
 from hilare_core.randomness import normal_pair, seed_state, substream, uniform
 from hilare_core.robot import RobotSpec, body_velocity, wheel_rates
+from hilare_core.run_inputs import max_ticks, timeout_s, validate_run_inputs, window_ticks
 from hilare_core.stepper import step_wheel, stepped_rate
 
 TRACE_COLUMNS = (
@@ -50,7 +50,6 @@ _N_SUMMARY = len(SUMMARY_FIELDS)
 _N_COLUMNS = len(TRACE_COLUMNS)
 _N_DRAWN = len(DRAWN_FIELDS)
 _SQRT_3 = math.sqrt(3.0)
-MAX_DURATION_S = 3600.0
 _HEADING_CACHE_SIZE = 4096  # a power of two
 
 
@@ -435,9 +434,9 @@ class SimulationResult:
 
         What an exact camera at every tick measures [mm/s]; NaN until the window has filled.
         Without a camera in the profile, the mean of |measured - v_r| over the other ticks is
-        `avg_linear_velocity_error_mm_s`.
+        `avg_linear_velocity_error_mm_s` (docs/experiment.md).
         """
-        window = _window_ticks(self.velocity_window_s, self.robot)
+        window = window_ticks(self.velocity_window_s, self.robot)
         true_xy = [TRACE_COLUMNS.index("true_x_mm"), TRACE_COLUMNS.index("true_y_mm")]
         positions = np.vstack([self.true_start_pose[:2], self.trace[:, true_xy]])
         speed = np.full(len(self.trace), np.nan)
@@ -448,13 +447,14 @@ class SimulationResult:
 
 @dataclass(frozen=True)
 class BatchResult:
-    """N runs on one path: a summary row and the waypoint arrival times of each."""
+    """N runs on one path: a summary row, the waypoint arrival times, the drawn values
+    (DRAWN_FIELDS) and the seed of each."""
 
     waypoints: np.ndarray
     summaries: np.ndarray
     arrivals_s: np.ndarray
-    drawn: np.ndarray | None = None
-    seeds: np.ndarray | None = None
+    drawn: np.ndarray
+    seeds: np.ndarray
 
     def metric(self, name: str) -> np.ndarray:
         """One summary metric (a key of SUMMARY_FIELDS) for all N runs, shape (N,)."""
@@ -474,26 +474,6 @@ def drawn_dict(values: np.ndarray) -> dict:
     return {name: float(v) for name, v in zip(DRAWN_FIELDS, values, strict=True)}
 
 
-def timeout_s(waypoints: np.ndarray, start_pose: tuple, v_r_mm_s: float) -> float:
-    """Time after which a run that has not arrived stops: 2 × path length / v_r + 20 s."""
-    lead_in = math.hypot(waypoints[0, 0] - start_pose[0], waypoints[0, 1] - start_pose[1])
-    return 2.0 * (lead_in + path_length_mm(waypoints)) / v_r_mm_s + 20.0
-
-
-def _check_start_pose(start_pose, waypoints: np.ndarray) -> tuple[float, float, float]:
-    return default_start_pose(waypoints) if start_pose is None else validate_start_pose(start_pose)
-
-
-def _window_ticks(velocity_window_s: float, robot: RobotSpec) -> int:
-    window = require_finite("velocity_window_s", velocity_window_s)
-    require(
-        robot.dt_s <= window <= 10.0,
-        "velocity_window_s",
-        f"must be between dt_s ({robot.dt_s}) and 10 s, got {velocity_window_s}",
-    )
-    return max(1, int(round(window / robot.dt_s)))
-
-
 def _robot_array(robot: RobotSpec) -> np.ndarray:
     return np.array(
         [
@@ -508,10 +488,6 @@ def _robot_array(robot: RobotSpec) -> np.ndarray:
     )
 
 
-def _max_ticks(duration_s: float, robot: RobotSpec) -> int:
-    return int(math.ceil(duration_s / robot.dt_s))
-
-
 def kernel_arguments(
     waypoints,
     start_pose,
@@ -522,38 +498,24 @@ def kernel_arguments(
     disturbance=None,
     seed: int = 0,
 ) -> dict:
-    """Validated keyword arguments of the single-run kernel `_kernel`, with a trace buffer.
+    """Keyword arguments of the single-run kernel `_kernel` (`validate_run_inputs`), with a
+    trace buffer.
 
     max_duration_s defaults to `timeout_s` of the path; disturbance is anything
     `get_disturbance` takes (default `ideal`). The buffer is virtual memory: only the rows the
     run writes are ever mapped in.
     """
-    points = validate_waypoints(waypoints)
-    pose = _check_start_pose(start_pose, points)
-    if max_duration_s is None:
-        timeout = timeout_s(points, pose, params.v_r_mm_s)
-        require(
-            timeout <= MAX_DURATION_S,
-            "waypoints",
-            f"path too long: its timeout of {timeout:.0f} s (2 × length / v_r + 20 s) exceeds "
-            f"{MAX_DURATION_S:.0f} s",
-        )
-        max_duration_s = timeout
-    duration = require_finite("max_duration_s", max_duration_s)
-    require(
-        0 < duration <= MAX_DURATION_S,
-        "max_duration_s",
-        f"must be > 0 and <= {MAX_DURATION_S:.0f} s, got {max_duration_s}",
+    inputs = validate_run_inputs(
+        waypoints, start_pose, robot, params, velocity_window_s, max_duration_s
     )
-    max_ticks = _max_ticks(duration, robot)
     return {
-        "waypoints": points,
-        "start_pose": np.array(pose),
+        "waypoints": inputs.waypoints,
+        "start_pose": np.array(inputs.start_pose),
         "robot": _robot_array(robot),
         "ctrl": params.as_array(),
-        "window_ticks": _window_ticks(velocity_window_s, robot),
-        "max_ticks": max_ticks,
-        "trace": np.empty((max_ticks, _N_COLUMNS)),
+        "window_ticks": inputs.window_ticks,
+        "max_ticks": inputs.max_ticks,
+        "trace": np.empty((inputs.max_ticks, _N_COLUMNS)),
         "disturbance": get_disturbance(disturbance).as_array(),
         "seed": validate_seed(seed),
     }
@@ -589,9 +551,10 @@ def simulate(
         waypoints, start_pose, robot, params, velocity_window_s, max_duration_s, profile, seed
     )
     trace, summary, arrivals, drawn = _kernel(**args)
+    x, y, theta = args["start_pose"]
     return SimulationResult(
         waypoints=args["waypoints"],
-        start_pose=tuple(float(v) for v in args["start_pose"]),
+        start_pose=(float(x), float(y), float(theta)),
         robot=robot,
         params=params,
         velocity_window_s=float(velocity_window_s),
@@ -634,19 +597,17 @@ def simulate_batch(
         f"needs one seed per parameter set ({len(sets)}), got {len(seeds)}",
     )
     seed_array = np.array([validate_seed(s, f"seeds[{i}]") for i, s in enumerate(seeds)])
-    args = kernel_arguments(
-        waypoints, start_pose, robot, sets[0], velocity_window_s, disturbance=disturbance
-    )
-    points, pose = args["waypoints"], tuple(args["start_pose"])
-    max_ticks = [_max_ticks(timeout_s(points, pose, p.v_r_mm_s), robot) for p in sets]
+    inputs = validate_run_inputs(waypoints, start_pose, robot, sets[0], velocity_window_s)
+    points, pose = inputs.waypoints, inputs.start_pose
+    ticks = [max_ticks(timeout_s(points, pose, p.v_r_mm_s), robot) for p in sets]
     summaries, arrivals, drawn = _kernel_batch(
         points,
-        args["start_pose"],
-        args["robot"],
+        np.array(pose),
+        _robot_array(robot),
         np.array([p.as_array() for p in sets]),
-        args["window_ticks"],
-        np.array(max_ticks, dtype=np.int64),
-        args["disturbance"],
+        inputs.window_ticks,
+        np.array(ticks, dtype=np.int64),
+        get_disturbance(disturbance).as_array(),
         seed_array.astype(np.int64),
     )
     return BatchResult(

@@ -17,10 +17,9 @@ import numpy as np
 import svgelements
 
 from hilare_core.errors import InputError, require, require_finite
-from hilare_core.maps import parse_bounds
+from hilare_core.maps import DEFAULT_PLATFORM_MM, parse_bounds
 from hilare_core.strokes import DEFAULT_SPACING_MM, DEFAULT_TOLERANCE_MM, stroke_to_waypoints
 
-DEFAULT_BOUNDS_MM = (0.0, 0.0, 1000.0, 1500.0)  # the default platform
 # Room at the edge for the robot's 37 mm radius and its tracking error.
 DEFAULT_MARGIN_MM = 100.0
 # Curves are sampled this finely (a fraction of the drawing's size) before simplification.
@@ -84,7 +83,7 @@ def fit_to_bounds(line: np.ndarray, bounds, margin_mm: float) -> np.ndarray:
 def svg_waypoints(
     text: str,
     *,
-    bounds=DEFAULT_BOUNDS_MM,
+    bounds=DEFAULT_PLATFORM_MM,
     margin_mm: float = DEFAULT_MARGIN_MM,
     all_paths: bool = False,
     spacing_mm: float = DEFAULT_SPACING_MM,

@@ -2,23 +2,23 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any
 
 from fastapi import APIRouter, Depends, Query, Response
 from fastapi.responses import FileResponse
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat
 
 from app.api import run_manager
+from app.api.models import JobCreated, PathSpec
 from app.errors import ERROR_RESPONSES
+from app.records import RunRecord, RunSummary
 from app.runs import MAX_SPEED, MIN_SPEED, RunManager
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
 
 router = APIRouter(prefix="/api/runs", tags=["runs"])
 
-Status = Literal["queued", "running", "paused", "done", "failed", "cancelled", "interrupted"]
 
-
-class RunRequest(BaseModel):
+class RunRequest(PathSpec):
     """A run: `waypoints` or a `preset`, optionally a start pose and parameter fields."""
 
     model_config = ConfigDict(
@@ -37,14 +37,6 @@ class RunRequest(BaseModel):
         },
     )
 
-    waypoints: list[tuple[StrictFloat, StrictFloat]] | None = Field(
-        None, description="[[x_mm, y_mm], ...]; waypoint 0 is the start. Or give `preset`."
-    )
-    preset: str | None = Field(None, description="a preset name (GET /api/presets)")
-    start_pose: tuple[StrictFloat, StrictFloat, StrictFloat] | None = Field(
-        None,
-        description="[x_mm, y_mm, theta_rad]; default the preset's, or waypoint 0 facing 1",
-    )
     params: dict[str, StrictFloat] = Field(
         default_factory=dict,
         description="controller and robot fields by name, as `hilare simulate --set NAME=VALUE`",
@@ -60,43 +52,6 @@ class RunRequest(BaseModel):
     )
 
 
-class RunCreated(BaseModel):
-    id: str
-    status: Status
-    url: str
-
-
-class RunSummary(BaseModel):
-    """A run as GET /api/runs lists it."""
-
-    id: str
-    url: str
-    status: Status
-    source: Literal["api", "gui"]
-    realtime: bool
-    speed: float
-    preset: str | None
-    created_at: str
-    started_at: str | None
-    finished_at: str | None
-    metrics: dict[str, Any] | None = Field(
-        description="same keys and values as `hilare simulate --json`; null until it ends"
-    )
-    error: str | None
-    log_rows: int | None = Field(description="rows (1 ms ticks) of the log; null: no log")
-    logs: dict[str, str] | None = Field(description="URLs of the CSV and JSON logs")
-    progress: float | None = Field(description="0-1 while queued, running, paused, done")
-
-
-class RunRecord(RunSummary):
-    """The whole record: the summary plus the run's inputs as resolved."""
-
-    waypoints: list[tuple[float, float]]
-    start_pose: tuple[float, float, float]
-    params: dict[str, float] = Field(description="every controller and robot field")
-    velocity_window_s: float
-
-
 class RunList(BaseModel):
     runs: list[RunSummary]
     total: int
@@ -105,18 +60,21 @@ class RunList(BaseModel):
 
 
 Manager = Depends(run_manager)
-_ID_RESPONSES = {404: ERROR_RESPONSES[404]}
-_CONTROL_RESPONSES = {404: ERROR_RESPONSES[404], 409: ERROR_RESPONSES[409]}
+_ID_RESPONSES: dict[int | str, dict[str, Any]] = {404: ERROR_RESPONSES[404]}
+_CONTROL_RESPONSES: dict[int | str, dict[str, Any]] = {
+    404: ERROR_RESPONSES[404],
+    409: ERROR_RESPONSES[409],
+}
 
 
 @router.post(
     "",
     status_code=201,
-    response_model=RunCreated,
+    response_model=JobCreated,
     responses={422: ERROR_RESPONSES[422], 409: ERROR_RESPONSES[409], 429: ERROR_RESPONSES[429]},
     summary="Submit a run",
 )
-def submit_run(request: RunRequest, response: Response, runs: RunManager = Manager) -> dict:
+def submit_run(request: RunRequest, response: Response, runs: RunManager = Manager) -> RunRecord:
     """Queue a batch or realtime run; poll its `url` until `status` is `done`."""
     record = runs.submit(
         request.waypoints,
@@ -128,7 +86,7 @@ def submit_run(request: RunRequest, response: Response, runs: RunManager = Manag
         speed=request.speed,
         source="api",
     )
-    response.headers["Location"] = record["url"]
+    response.headers["Location"] = record.url
     return record
 
 
@@ -144,7 +102,7 @@ def list_runs(
 
 
 @router.get("/{run_id}", response_model=RunRecord, responses=_ID_RESPONSES, summary="One run")
-def get_run(run_id: str, runs: RunManager = Manager) -> dict:
+def get_run(run_id: str, runs: RunManager = Manager) -> RunRecord:
     """The whole record with `metrics` once the run has ended."""
     return runs.get(run_id)
 
@@ -183,7 +141,7 @@ def get_log_json(run_id: str, runs: RunManager = Manager) -> FileResponse:
     responses=_CONTROL_RESPONSES,
     summary="Pause a realtime run",
 )
-def pause_run(run_id: str, runs: RunManager = Manager) -> dict:
+def pause_run(run_id: str, runs: RunManager = Manager) -> RunRecord:
     """Hold a running realtime run's playback (409 for other runs)."""
     return runs.pause(run_id)
 
@@ -194,7 +152,7 @@ def pause_run(run_id: str, runs: RunManager = Manager) -> dict:
     responses=_CONTROL_RESPONSES,
     summary="Resume a paused run",
 )
-def resume_run(run_id: str, runs: RunManager = Manager) -> dict:
+def resume_run(run_id: str, runs: RunManager = Manager) -> RunRecord:
     """Continue a paused run where it was."""
     return runs.resume(run_id)
 
@@ -205,7 +163,7 @@ def resume_run(run_id: str, runs: RunManager = Manager) -> dict:
     responses=_CONTROL_RESPONSES,
     summary="Cancel a queued or realtime run",
 )
-def cancel_run(run_id: str, runs: RunManager = Manager) -> dict:
+def cancel_run(run_id: str, runs: RunManager = Manager) -> RunRecord:
     """Cancel a queued run, or stop a realtime run keeping its log up to there."""
     return runs.cancel(run_id)
 

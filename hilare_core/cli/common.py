@@ -8,16 +8,13 @@ from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
-from hilare_core.controller import CONTROLLER_FIELDS, ControllerParams
 from hilare_core.disturbance import MAX_SEED, PROFILES, get_disturbance, validate_seed
 from hilare_core.errors import InputError, require, require_finite
 from hilare_core.logs import write_atomic
+from hilare_core.parameters import apply_assignments
 from hilare_core.paths import load_waypoints
 from hilare_core.presets import preset_scenario
-from hilare_core.robot import ROBOT_FIELDS, RobotSpec
 from hilare_core.scenario import Scenario, load_scenario
-
-PARAMETER_FIELDS = CONTROLLER_FIELDS + ROBOT_FIELDS
 
 
 def print_json(document) -> None:
@@ -31,21 +28,6 @@ def write_document(option: str, path: str, document: dict) -> None:
         write_atomic(path, json.dumps(document) + "\n")
     except OSError as exc:
         raise InputError(option, f"cannot write {path} ({exc.strerror})") from None
-
-
-def apply_assignments(
-    assignments: dict[str, float], robot: RobotSpec, params: ControllerParams
-) -> tuple[RobotSpec, ControllerParams]:
-    """robot and params with the named fields replaced; unknown names list the valid ones."""
-    for name in assignments:
-        require(
-            name in PARAMETER_FIELDS,
-            name,
-            f"unknown parameter; valid names: {', '.join(PARAMETER_FIELDS)}",
-        )
-    robot_changes = {k: v for k, v in assignments.items() if k in ROBOT_FIELDS}
-    params_changes = {k: v for k, v in assignments.items() if k in CONTROLLER_FIELDS}
-    return replace(robot, **robot_changes), replace(params, **params_changes)
 
 
 def parse_set_options(options: list[str]) -> dict[str, float]:

@@ -25,7 +25,7 @@ _SHOWN = (
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
-        "montecarlo", help="run N disturbed runs and print the metrics' mean and 95 % CI"
+        "montecarlo", help="run N disturbed runs and print the metrics' mean and 95 %% CI"
     )
     add_run_arguments(parser)
     parser.add_argument(

@@ -7,9 +7,10 @@ from pathlib import Path
 
 from hilare_core.cli.common import add_spacing_options, options_named, write_document
 from hilare_core.errors import InputError
+from hilare_core.maps import DEFAULT_PLATFORM_MM
 from hilare_core.metrics import path_length_mm
 from hilare_core.paths import default_start_pose, waypoints_document
-from hilare_core.svg import DEFAULT_BOUNDS_MM, DEFAULT_MARGIN_MM, svg_waypoints
+from hilare_core.svg import DEFAULT_MARGIN_MM, svg_waypoints
 
 _OPTIONS = {
     "bounds": "--bounds",
@@ -26,7 +27,7 @@ def register(subparsers) -> None:
         "--bounds",
         nargs=4,
         type=float,
-        default=DEFAULT_BOUNDS_MM,
+        default=DEFAULT_PLATFORM_MM,
         metavar=("XMIN", "YMIN", "XMAX", "YMAX"),
         help="platform to fit the drawing in [mm] (default 0 0 1000 1500)",
     )

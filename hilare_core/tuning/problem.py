@@ -42,12 +42,8 @@ from hilare_core.paths import (
     validate_waypoints,
 )
 from hilare_core.robot import RobotSpec
-from hilare_core.simulate import (
-    DEFAULT_VELOCITY_WINDOW_S,
-    MAX_DURATION_S,
-    kernel_arguments,
-    simulate_batch,
-)
+from hilare_core.run_inputs import MAX_DURATION_S, validate_run_inputs
+from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, simulate_batch
 
 TUNED_FIELDS = ("k1", "k2", "k3", "v_max_mm_s", "omega_max_rad_s")
 # Table 2 of the paper: the ranges the parameters were optimised within.
@@ -186,7 +182,7 @@ class TuningProblem(Problem):
         self.velocity_window_s = velocity_window_s
         for i, (waypoints, pose) in enumerate(zip(self.waypoints, self.start_poses, strict=True)):
             try:  # the simulator's own checks: run duration, velocity window
-                kernel_arguments(waypoints, pose, self.robot, self.base, velocity_window_s)
+                validate_run_inputs(waypoints, pose, self.robot, self.base, velocity_window_s)
             except InputError as exc:
                 field = f"paths[{i}]" if exc.field == "waypoints" else exc.field
                 raise InputError(field, exc.rule) from None
@@ -198,7 +194,7 @@ class TuningProblem(Problem):
         low, high = np.array([self.parameter_bounds[name] for name in TUNED_FIELDS]).T
         super().__init__(n_var=len(TUNED_FIELDS), n_obj=2, xl=low, xu=high)
 
-    def controller_matrix(self, X: np.ndarray) -> np.ndarray:
+    def controller_matrix(self, X: np.ndarray | Sequence[float]) -> np.ndarray:
         """(N, 10) controller rows in CONTROLLER_FIELDS order: `base` with the tuned columns
         taken from the (N, 5) decision vectors X."""
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))
@@ -225,7 +221,7 @@ class TuningProblem(Problem):
         k = self.monte_carlo
         per_path = []
         failed = False
-        unreached_mm = 0.0
+        unreached_mm: np.ndarray | float = 0.0
         for waypoints, pose, unreached in zip(
             self.waypoints, self.start_poses, self._unreached, strict=True
         ):
@@ -246,13 +242,13 @@ class TuningProblem(Problem):
             unreached_mm = unreached_mm + unreached[reached].reshape(len(rows), k).mean(axis=1)
         F = np.mean(per_path, axis=0)
         tie_break = self._shortest_segment_mm * F[failed] / (1.0 + F[failed])
-        F[failed] = UNREACHED_PENALTY + unreached_mm[failed, None] + tie_break
+        F[failed] = UNREACHED_PENALTY + np.asarray(unreached_mm)[failed, None] + tie_break
         return F
 
     def _evaluate(self, X, out, *args, **kwargs) -> None:
         out["F"] = self.objectives(self.controller_matrix(X))
 
-    def point(self, x: Sequence[float], f: Sequence[float]) -> dict:
+    def point(self, x: Sequence[float] | np.ndarray, f: Sequence[float] | np.ndarray) -> dict:
         """A front point: {"params": {tuned field: value}, "objectives": {metric: value}}."""
         return {
             "params": {name: float(v) for name, v in zip(TUNED_FIELDS, x, strict=True)},

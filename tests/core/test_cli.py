@@ -6,6 +6,7 @@ import sys
 
 import pytest
 
+from hilare_core.cli import SUBCOMMANDS, run
 from hilare_core.controller import ControllerParams
 from hilare_core.presets import get_preset
 from hilare_core.robot import RobotSpec
@@ -159,10 +160,18 @@ def test_a_later_process_loads_the_kernel_from_the_numba_cache():
 def test_a_reader_that_goes_away_ends_the_command_without_a_traceback():
     # `hilare presets so | head`: the reader closes the pipe; here before anything is written.
     proc = subprocess.Popen(
-        [sys.executable, "-c", "from app.cli import main; main()", "presets", "so"],
+        [sys.executable, "-c", "from hilare_core.cli import main; main()", "presets", "so"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
     )
     proc.stdout.close()
     _, err = proc.communicate(timeout=120)
     assert err == b"" and proc.returncode == 141
+
+
+@pytest.mark.parametrize("name", SUBCOMMANDS)
+def test_every_subcommand_prints_its_help(name, capsys):
+    with pytest.raises(SystemExit) as stopped:
+        run([name, "--help"])
+    assert stopped.value.code == 0
+    assert capsys.readouterr().out.startswith(f"usage: hilare {name}")
