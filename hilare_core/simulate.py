@@ -15,6 +15,8 @@ from numba import njit, prange
 
 from hilare_core.constraints import limit_angular, limit_linear, limit_motor
 from hilare_core.controller import ControllerParams, kanayama, posture_error, within_transition
+from hilare_core.controllers import Controller, controller_from_row
+from hilare_core.controllers.dispatch import KANAYAMA_ID, path_law
 from hilare_core.errors import require, require_finite
 from hilare_core.metrics import SUMMARY_FIELDS, cross_track_error, metrics_dict, path_length_mm
 from hilare_core.paths import default_start_pose, validate_start_pose, validate_waypoints
@@ -60,15 +62,16 @@ def heading_rad(theta0_rad: float, net_turn_steps: int, turn_per_step_rad: float
 
 
 @njit(cache=True)
-def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace):
+def _kernel(waypoints, start_pose, robot, ctrl, law, window_ticks, max_ticks, trace):
     """One run. Returns (trace rows, summary vector, arrival time per waypoint).
 
     trace: a (max_ticks, 12) buffer the rows are written to, or a (0, 12) array for no trace
     (allocated by the caller: numpy maps large buffers in huge pages, numba would not).
 
     robot: [w_T, d_w, β, Δt, a, ticks per control cycle, ticks per second];
-    ctrl: ControllerParams.as_array(). Times are tick / (ticks per second), so 1 ms ticks give
-    times without rounding noise.
+    ctrl: ControllerParams.as_array(); law: Controller.as_array(), the control law (see
+    docs/controllers.md). Times are tick / (ticks per second), so 1 ms ticks give times
+    without rounding noise.
     """
     w_t, d_w, beta, dt, a_max = robot[0], robot[1], robot[2], robot[3], robot[4]
     control_every = int(robot[5])
@@ -141,7 +144,13 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace):
             x_e, y_e, cos_e, sin_e = posture_error(
                 x, y, cos_t, sin_t, waypoints[k, 0], waypoints[k, 1]
             )
-            v_c, omega_c = kanayama(x_e, y_e, cos_e, sin_e, v_r, omega_r, k1, k2, k3)
+            if law[0] == KANAYAMA_ID:
+                v_c, omega_c = kanayama(x_e, y_e, cos_e, sin_e, v_r, omega_r, k1, k2, k3)
+            else:
+                v_c, omega_c = path_law(
+                    law, x, y, cos_t, sin_t, cos_e, sin_e, waypoints, k, seg_ux, seg_uy, seg_len,
+                    v_r, v_cmd,
+                )  # fmt: skip
             v_im = limit_linear(v_c, v_min, v_max)
             omega_im = limit_angular(omega_c, omega_min, omega_max)
             v_cmd, omega_cmd = limit_motor(v_im, omega_im, w_t, a_max)
@@ -223,8 +232,9 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace):
 
 
 @njit(cache=True, parallel=True)
-def _kernel_batch(waypoints, start_pose, robot, ctrl_sets, window_ticks, max_ticks):
-    """Runs row i of ctrl_sets for at most max_ticks[i] ticks on one path.
+def _kernel_batch(waypoints, start_pose, robot, ctrl_sets, law_sets, window_ticks, max_ticks):
+    """Runs row i of ctrl_sets with law row i of law_sets for at most max_ticks[i] ticks on one
+    path.
 
     Returns (summaries (N, S), arrivals (N, n)).
     """
@@ -234,7 +244,14 @@ def _kernel_batch(waypoints, start_pose, robot, ctrl_sets, window_ticks, max_tic
     arrivals = np.empty((n_sets, waypoints.shape[0]))
     for i in prange(n_sets):
         _, summary, arrival = _kernel(
-            waypoints, start_pose, robot, ctrl_sets[i], window_ticks, max_ticks[i], no_trace
+            waypoints,
+            start_pose,
+            robot,
+            ctrl_sets[i],
+            law_sets[i],
+            window_ticks,
+            max_ticks[i],
+            no_trace,
         )
         summaries[i] = summary
         arrivals[i] = arrival
@@ -252,6 +269,7 @@ class SimulationResult:
     velocity_window_s: float
     trace: np.ndarray
     metrics: dict
+    controller: Controller = Controller()
 
     def column(self, name: str) -> np.ndarray:
         """One trace column by its name in TRACE_COLUMNS."""
@@ -333,6 +351,7 @@ def kernel_arguments(
     params: ControllerParams,
     velocity_window_s: float,
     max_duration_s: float | None = None,
+    controller: Controller | None = None,
 ) -> dict:
     """Validated keyword arguments of the single-run kernel `_kernel`, with a trace buffer.
 
@@ -362,6 +381,7 @@ def kernel_arguments(
         "start_pose": np.array(pose),
         "robot": _robot_array(robot),
         "ctrl": params.as_array(),
+        "law": (controller or Controller()).as_array(),
         "window_ticks": _window_ticks(velocity_window_s, robot),
         "max_ticks": max_ticks,
         "trace": np.empty((max_ticks, len(TRACE_COLUMNS))),
@@ -376,19 +396,24 @@ def simulate(
     params: ControllerParams | None = None,
     velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S,
     max_duration_s: float | None = None,
+    controller: Controller | None = None,
 ) -> SimulationResult:
     """Track the waypoints from start_pose (default: waypoint 0 facing waypoint 1).
 
     Args:
         waypoints: (n, 2) waypoints [mm]; waypoint 0 is the start.
         start_pose: (x [mm], y [mm], θ [rad]).
-        robot, params: robot and controller; default the paper's (Table 1, optimized set).
+        robot, params: robot and controller fields; default the paper's (Table 1, optimized set).
         velocity_window_s: trailing window of the measured linear velocity [s].
         max_duration_s: stop after this time [s]; default `timeout_s`.
+        controller: the control law; default Kanayama's Eq. (7).
     """
     robot = robot or RobotSpec()
     params = params or ControllerParams()
-    args = kernel_arguments(waypoints, start_pose, robot, params, velocity_window_s, max_duration_s)
+    controller = controller or Controller()
+    args = kernel_arguments(
+        waypoints, start_pose, robot, params, velocity_window_s, max_duration_s, controller
+    )
     trace, summary, arrivals = _kernel(**args)
     return SimulationResult(
         waypoints=args["waypoints"],
@@ -398,6 +423,7 @@ def simulate(
         velocity_window_s=float(velocity_window_s),
         trace=trace,
         metrics=metrics_dict(summary, arrivals, args["waypoints"]),
+        controller=controller,
     )
 
 
@@ -408,6 +434,8 @@ def simulate_batch(
     start_pose=None,
     robot: RobotSpec | None = None,
     velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S,
+    controllers=None,
+    executor=None,
 ) -> BatchResult:
     """Run many controller parameter sets on one path in parallel; metrics only.
 
@@ -415,19 +443,41 @@ def simulate_batch(
         waypoints: (n, 2) waypoints [mm].
         param_sets: a sequence of ControllerParams, or an (N, 10) array whose columns are
             CONTROLLER_FIELDS (rows are validated by building ControllerParams).
+        controllers: the control law of every row (a Controller, default Kanayama), or one per
+            row (a sequence of Controller, or an (N, LAW_SIZE) array of law rows, validated).
+        executor: where the rows run (`hilare_core.executor`); default this process.
     """
     robot = robot or RobotSpec()
     sets = [p if isinstance(p, ControllerParams) else ControllerParams(*p) for p in param_sets]
     require(len(sets) > 0, "param_sets", "needs at least one parameter set")
+    laws = _law_rows(controllers, len(sets))
     args = kernel_arguments(waypoints, start_pose, robot, sets[0], velocity_window_s)
     points, pose = args["waypoints"], tuple(args["start_pose"])
     max_ticks = [_max_ticks(timeout_s(points, pose, p.v_r_mm_s), robot) for p in sets]
-    summaries, arrivals = _kernel_batch(
-        points,
-        args["start_pose"],
-        args["robot"],
-        np.array([p.as_array() for p in sets]),
-        args["window_ticks"],
-        np.array(max_ticks, dtype=np.int64),
-    )
+    batch_args = {
+        "waypoints": points,
+        "start_pose": args["start_pose"],
+        "robot": args["robot"],
+        "ctrl_sets": np.array([p.as_array() for p in sets]),
+        "law_sets": laws,
+        "window_ticks": args["window_ticks"],
+        "max_ticks": np.array(max_ticks, dtype=np.int64),
+    }
+    if executor is None:
+        summaries, arrivals = _kernel_batch(**batch_args)
+    else:
+        summaries, arrivals = executor.run_batch(batch_args)
     return BatchResult(waypoints=points, summaries=summaries, arrivals_s=arrivals)
+
+
+def _law_rows(controllers, n_sets: int) -> np.ndarray:
+    """(n_sets, LAW_SIZE) law rows from None, one Controller, or one per parameter set."""
+    if controllers is None or isinstance(controllers, Controller):
+        return np.tile((controllers or Controller()).as_array(), (n_sets, 1))
+    rows = [c if isinstance(c, Controller) else controller_from_row(c) for c in controllers]
+    require(
+        len(rows) == n_sets,
+        "controllers",
+        f"needs one controller per parameter set ({n_sets}), got {len(rows)}",
+    )
+    return np.array([c.as_array() for c in rows])
