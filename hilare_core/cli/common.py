@@ -8,6 +8,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from hilare_core.controller import CONTROLLER_FIELDS, ControllerParams
+from hilare_core.controllers import LAW_PARAMETERS, Controller, controller_spec
 from hilare_core.errors import InputError, require, require_finite
 from hilare_core.robot import ROBOT_FIELDS, RobotSpec
 
@@ -44,15 +45,49 @@ def parse_set_options(options: list[str]) -> dict[str, float]:
     return result
 
 
-def load_params_file(path: str) -> dict[str, float]:
-    """Parameter fields from a JSON file: `{"params": {name: value}}` or a flat `{name: value}`."""
+def controller_assignments(name: str, assignments: dict[str, float]) -> tuple[Controller, dict]:
+    """The Controller `name` with its own parameters taken from assignments, and the other
+    assignments; a parameter of another control law is refused, naming it."""
+    spec = controller_spec(name, "--controller")
+    own = {k: v for k, v in assignments.items() if k in spec.parameter_names}
+    for key in assignments:
+        require(
+            key in own or key not in LAW_PARAMETERS,
+            key,
+            f"is not a parameter of {name}; its parameters: "
+            f"{', '.join(spec.parameter_names) or 'none'}",
+        )
+    return Controller(name, own), {k: v for k, v in assignments.items() if k not in own}
+
+
+def load_params_file(path: str) -> tuple[str | None, dict[str, float]]:
+    """(controller name or None, parameter fields) from a JSON file: `{"controller": name,
+    "params": {name: value}}` (a `hilare tune --pick-out` file) or a flat `{name: value}`."""
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
         raise InputError("--params", f"cannot read {path} ({exc.__class__.__name__})") from None
     except json.JSONDecodeError as exc:
         raise InputError("--params", f"{path} is not valid JSON ({exc.msg})") from None
+    controller = data.pop("controller", None) if isinstance(data, dict) else None
+    require(
+        controller is None or isinstance(controller, str),
+        "--params",
+        f"{path}: controller must be a name",
+    )
     if isinstance(data, dict) and isinstance(data.get("params"), dict):
         data = data["params"]
     require(isinstance(data, dict), "--params", f"{path} must hold a JSON object of parameters")
-    return {str(k): require_finite(str(k), v) for k, v in data.items()}
+    return controller, {str(k): require_finite(str(k), v) for k, v in data.items()}
+
+
+def scheduler_executor(address: str | None):
+    """A DaskExecutor on the scheduler at address, or None (run here) when no address."""
+    if address is None:
+        return None
+    from hilare_core.executor import DaskExecutor
+
+    try:
+        return DaskExecutor(address)
+    except InputError as exc:
+        raise InputError("--scheduler", exc.rule) from None

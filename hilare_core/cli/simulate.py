@@ -6,11 +6,13 @@ import argparse
 
 from hilare_core.cli.common import (
     apply_assignments,
+    controller_assignments,
     load_params_file,
     parse_set_options,
     print_json,
 )
 from hilare_core.controller import ControllerParams
+from hilare_core.controllers import CONTROLLER_NAMES
 from hilare_core.logs import write_log_csv, write_log_json
 from hilare_core.paths import load_waypoints
 from hilare_core.presets import get_preset
@@ -25,6 +27,11 @@ def register(subparsers) -> None:
     source.add_argument("--waypoints", metavar="FILE", help="a waypoint file (.json or .csv)")
     parser.add_argument(
         "--start", nargs=3, type=float, metavar=("X", "Y", "THETA"), help="start pose [mm, mm, rad]"
+    )
+    parser.add_argument(
+        "--controller",
+        choices=CONTROLLER_NAMES,
+        help="the control law (default: the --params file's, else kanayama)",
     )
     parser.add_argument(
         "--params", metavar="FILE", help='JSON {"params": {name: value}} (e.g. a tuned front point)'
@@ -53,8 +60,11 @@ def run(args: argparse.Namespace) -> int:
         waypoints, start_pose = load_waypoints(args.waypoints)
     if args.start:
         start_pose = tuple(args.start)
-    assignments = load_params_file(args.params) if args.params else {}
+    name, assignments = load_params_file(args.params) if args.params else (None, {})
     assignments.update(parse_set_options(args.set))
+    controller, assignments = controller_assignments(
+        args.controller or name or "kanayama", assignments
+    )
     robot, params = apply_assignments(assignments, RobotSpec(), ControllerParams())
     result = simulate(
         waypoints,
@@ -62,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
         robot=robot,
         params=params,
         velocity_window_s=args.velocity_window,
+        controller=controller,
     )
     if args.log_csv:
         write_log_csv(result, args.log_csv)

@@ -1,7 +1,9 @@
-"""`hilare tune`: find the Pareto front of (k1, k2, k3, v_max, ω_max) on a path (paper §3).
+"""`hilare tune`: find the Pareto front of a controller's tuned fields on a path (paper §3);
+(k1, k2, k3, v_max, ω_max) for Kanayama's law, the default.
 
 The front goes to --out (front.json) and optionally --plot (a PNG like Fig. 6, with the paper's
-parameter set marked); --pick-out writes one front point as a `hilare simulate --params` file.
+parameter set marked for Kanayama); --pick-out writes one front point as a `hilare simulate
+--params` file.
 Ctrl-C stops after the current iteration and still writes what was found.
 """
 
@@ -14,19 +16,20 @@ import sys
 import threading
 from pathlib import Path
 
-from hilare_core.cli.common import print_json
+from hilare_core.cli.common import print_json, scheduler_executor
 from hilare_core.controller import ControllerParams
+from hilare_core.controllers import CONTROLLER_NAMES, CONTROLLERS
 from hilare_core.errors import require, require_finite
 from hilare_core.paths import load_waypoints
 from hilare_core.presets import get_preset
 from hilare_core.tuning import (
     ALGORITHMS,
-    TUNED_FIELDS,
     VELOCITY_METRICS,
     TuningProgress,
     TuningResult,
     compare_to_front,
     evaluate_params,
+    knee_point,
     pick_point,
     preference,
     run_tuning,
@@ -38,6 +41,12 @@ _BAR_WIDTH = 30
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("tune", help="tune the controller gains and limits with MOPSO")
+    parser.add_argument(
+        "--controller",
+        choices=CONTROLLER_NAMES,
+        default="kanayama",
+        help="the control law tuned (default kanayama)",
+    )
     source = parser.add_mutually_exclusive_group()
     source.add_argument("--preset", metavar="NAME", help="a preset path (default: step)")
     source.add_argument(
@@ -65,7 +74,7 @@ def register(subparsers) -> None:
         action="append",
         default=[],
         metavar=("FIELD", "LOW", "HIGH"),
-        help=f"replace Table 2's range of one of {', '.join(TUNED_FIELDS)}",
+        help="replace the tuning range of one tuned field (Table 2's for kanayama)",
     )
     parser.add_argument("--out", metavar="FILE", help="write the front as JSON (front.json)")
     parser.add_argument(
@@ -88,6 +97,16 @@ def register(subparsers) -> None:
         type=float,
         metavar=("CTE_MM", "VEL_MM_S"),
         help="pick the front point nearest this objective point",
+    )
+    pick.add_argument(
+        "--pick",
+        choices=("knee",),
+        help="pick the knee of the front (furthest below the line through its extremes)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the simulations on a Dask cluster, e.g. tcp://host:8786 (extra 'cluster')",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     parser.set_defaults(handler=run)
@@ -173,6 +192,7 @@ def run(args: argparse.Namespace) -> int:
     objective_names = (CROSS_TRACK_METRIC, args.velocity_metric)
     weights, target = preference(objective_names, args.weights, args.target)
 
+    executor = scheduler_executor(args.scheduler)
     result = _run_interruptibly(
         paths=paths,
         start_poses=start_poses,
@@ -183,21 +203,35 @@ def run(args: argparse.Namespace) -> int:
         bounds=_bounds(args.bound),
         velocity_metric=args.velocity_metric,
         on_progress=_progress_bar(sys.stderr),
+        controller=args.controller,
+        executor=executor,
     )
+    if executor is not None:
+        executor.close()
     if sys.stderr.isatty():
         sys.stderr.write("\n")
 
-    paper = evaluate_params(
-        paths, ControllerParams(), start_poses=start_poses, velocity_metric=args.velocity_metric
-    )
+    paper = None  # the paper's set is a Kanayama set
+    if args.controller == "kanayama":
+        paper = evaluate_params(
+            paths, ControllerParams(), start_poses=start_poses, velocity_metric=args.velocity_metric
+        )
     if paper is not None and result.front:
         paper.update(compare_to_front(result.front, paper["objectives"]))
-    picked = pick_point(result.front, weights, target) if result.front else None
+    picked = None
+    if result.front:
+        if args.pick == "knee":
+            picked = knee_point(result.front)
+        else:
+            picked = pick_point(result.front, weights, target)
 
     if args.out:
         Path(args.out).write_text(json.dumps(result.as_dict(), indent=1) + "\n", encoding="utf-8")
+    law = {"controller": result.controller}
     if args.pick_out and picked is not None:
-        Path(args.pick_out).write_text(json.dumps(picked, indent=1) + "\n", encoding="utf-8")
+        # Like front.json, the file names the law unless it is Kanayama's.
+        document = picked if result.controller == "kanayama" else {**picked, **law}
+        Path(args.pick_out).write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
     if args.plot and result.front:
         from hilare_core.tuning.plot import plot_front
 
@@ -206,7 +240,8 @@ def run(args: argparse.Namespace) -> int:
             result.front,
             reference=paper,
             picked=picked,
-            title=f"{args.algorithm}, seed {args.seed}, {result.evaluations} evaluations",
+            title=f"{args.controller}: {args.algorithm}, seed {args.seed}, "
+            f"{result.evaluations} evaluations",
         )
 
     if args.json:
@@ -230,19 +265,20 @@ def summary_text(result: TuningResult, paper: dict | None, picked: dict | None) 
     """The front as a table, the paper's set placed against it, and the picked point."""
     names = list(result.reference_point)
     state = "cancelled after" if result.cancelled else "finished,"
+    tuned = CONTROLLERS[result.controller].tuned
     lines = [
-        f"{result.algorithm}, seed {result.seed}: {state} {result.evaluations} evaluations; "
+        f"{result.controller}, {result.algorithm}, seed {result.seed}: {state} "
+        f"{result.evaluations} evaluations; "
         f"{len(result.front)} front points, hypervolume {result.hypervolume:.2f} "
         f"(reference {result.reference_point[names[0]]:g} mm, "
         f"{result.reference_point[names[1]]:g} mm/s)",
-        f"{'#':>3} {'k1':>8} {'k2':>8} {'k3':>8} {'v_max':>7} {'ω_max':>7} "
-        f"{'CTE mm':>8} {'vel mm/s':>8}",
+        " ".join([f"{'#':>3}", *(f"{_short(n):>8}" for n in tuned), f"{'CTE mm':>8}", "vel mm/s"]),
     ]
     for i, point in enumerate(result.front):
         lines.append(f"{i:>3} {_row(point)}")
-    if paper is None:
+    if paper is None and result.controller == "kanayama":
         lines.append("paper's set: does not reach the goal on this path")
-    else:
+    elif paper is not None:
         lines.append(f"paper's set {_row(paper)}")
         if "dominated_by" in paper:
             lines.append(
@@ -254,9 +290,14 @@ def summary_text(result: TuningResult, paper: dict | None, picked: dict | None) 
     return "\n".join(lines)
 
 
+def _short(name: str) -> str:
+    """A field name without its unit suffix, for a column head."""
+    for unit in ("_mm_s", "_rad_s", "_rad", "_mm", "_1_s", "_s"):
+        if name.endswith(unit):
+            return name[: -len(unit)][:8]
+    return name[:8]
+
+
 def _row(point: dict) -> str:
-    p, f = point["params"], list(point["objectives"].values())
-    return (
-        f"{p['k1']:8.4f} {p['k2']:8.4f} {p['k3']:8.4f} {p['v_max_mm_s']:7.2f} "
-        f"{p['omega_max_rad_s']:7.4f} {f[0]:8.3f} {f[1]:8.3f}"
-    )
+    values = [f"{v:8.4g}" for v in point["params"].values()]
+    return " ".join(values + [f"{f:8.3f}" for f in point["objectives"].values()])

@@ -5,7 +5,7 @@ over `TuningProblem`, which scores a whole population at once with the batched s
 `pick_point` chooses a parameter set from the front.
 """
 
-from hilare_core.tuning.front import compare_to_front, pick_point, preference
+from hilare_core.tuning.front import compare_to_front, knee_point, pick_point, preference
 from hilare_core.tuning.mopso import MOPSO
 from hilare_core.tuning.problem import (
     DEFAULT_BOUNDS,
@@ -34,6 +34,7 @@ __all__ = [
     "TuningResult",
     "compare_to_front",
     "evaluate_params",
+    "knee_point",
     "pick_point",
     "preference",
     "run_tuning",

@@ -1,5 +1,5 @@
-"""Working with a Pareto front: choosing a point (paper §3: "by giving proper weightage") and
-placing another point against it."""
+"""Working with a Pareto front: choosing a point (paper §3: "by giving proper weightage", or the
+knee) and placing another point against it."""
 
 from __future__ import annotations
 
@@ -68,13 +68,40 @@ def pick_point(
     """
     names, F = _objective_matrix(front)
     w, goal = preference(names, weights, target)
-    low = F.min(axis=0)
-    span = F.max(axis=0) - low
-    span[span == 0.0] = 1.0
+    low, span = _scaling(F)
     scaled = (F - low) / span
     if goal is not None:
         return front[int(np.argmin(np.sum((scaled - (goal - low) / span) ** 2, axis=1)))]
     return front[int(np.argmin(scaled @ w))]
+
+
+def _scaling(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(low, span) mapping each objective to [0, 1] over the front (a constant one to 0)."""
+    low = F.min(axis=0)
+    span = F.max(axis=0) - low
+    span[span == 0.0] = 1.0
+    return low, span
+
+
+def knee_point(front: Sequence[dict]) -> dict:
+    """The knee of the front: with the objectives scaled to [0, 1] over the front, the point
+    furthest below the line through the two extreme points (least first, least second objective)
+    (Das 1999, "On characterizing the knee of the Pareto curve"; docs/controllers.md).
+
+    On a two-objective front scaled so, the extremes sit at (0, 1) and (1, 0), so the knee is
+    also the point of least scaled sum, the equal-weights pick. A front of one point is its
+    knee.
+    """
+    _, F = _objective_matrix(front)
+    low, span = _scaling(F)
+    scaled = (F - low) / span
+    a = scaled[np.argmin(F[:, 0])]
+    b = scaled[np.argmin(F[:, 1])]
+    normal = np.array([b[1] - a[1], a[0] - b[0]])  # towards the origin's side of the line
+    if not np.any(normal):
+        return front[int(np.argmin(scaled.sum(axis=1)))]
+    below = (scaled - a) @ normal
+    return front[int(np.argmax(below))]
 
 
 def compare_to_front(front: Sequence[dict], objectives: Mapping[str, float]) -> dict:

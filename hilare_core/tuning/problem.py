@@ -1,8 +1,10 @@
 """The tuning problem of the paper's §3 on pymoo's `Problem` interface, vectorised over
 `simulate_batch`.
 
-Decision variables are (k1, k2, k3, v_max [mm/s], ω_max [rad/s]) within Table 2's ranges; every
-other controller field keeps its value in `base` (the paper's Table 1 values by default). The two
+Decision variables are the tuned fields of the control law (`ControllerSpec.tuned`): for
+Kanayama's Eq. (7), (k1, k2, k3, v_max [mm/s], ω_max [rad/s]) within Table 2's ranges; for the
+other laws their own parameters and (v_max, ω_max). Every other field keeps its value in `base`
+and `controller` (the paper's Table 1 values and the law's defaults). The two
 objectives, both minimised, are the average cross-track error [mm] and an average velocity
 error [mm/s], each the mean over the tuning paths.
 
@@ -28,6 +30,7 @@ import numpy as np
 from pymoo.core.problem import Problem
 
 from hilare_core.controller import CONTROLLER_FIELDS, ControllerParams
+from hilare_core.controllers import TABLE2_BOUNDS, Controller, controller_from_row
 from hilare_core.errors import InputError, require, require_finite
 from hilare_core.paths import (
     MAX_COORDINATE_MM,
@@ -43,40 +46,35 @@ from hilare_core.simulate import (
     simulate_batch,
 )
 
-TUNED_FIELDS = ("k1", "k2", "k3", "v_max_mm_s", "omega_max_rad_s")
-# Table 2 of the paper: the ranges the parameters were optimised within.
-DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
-    "k1": (0.0, 5.0),
-    "k2": (0.0, 5.0),
-    "k3": (0.0, 5.0),
-    "v_max_mm_s": (40.0, 100.0),
-    "omega_max_rad_s": (0.0, 0.75),
-}
+TUNED_FIELDS = Controller().spec.tuned  # Kanayama's: k1, k2, k3, v_max_mm_s, omega_max_rad_s
+DEFAULT_BOUNDS: dict[str, tuple[float, float]] = dict(TABLE2_BOUNDS)
 CROSS_TRACK_METRIC = "avg_cross_track_error_mm"
 VELOCITY_METRICS = ("avg_linear_velocity_error_mm_s", "avg_command_velocity_error_mm_s")
 UNREACHED_PENALTY = 1e9
 
-_TUNED_COLUMNS = [CONTROLLER_FIELDS.index(name) for name in TUNED_FIELDS]
-
 
 def validate_bounds(
-    bounds: Mapping[str, Sequence[float]] | None, base: ControllerParams | None = None
+    bounds: Mapping[str, Sequence[float]] | None,
+    base: ControllerParams | None = None,
+    controller: Controller | None = None,
 ) -> dict[str, tuple[float, float]]:
-    """Table 2's bounds with the given entries replaced, as {field: (low, high)}.
+    """The controller's tuning bounds (Table 2's for Kanayama) with the given entries replaced,
+    as {field: (low, high)}.
 
     Each entry must be a tuned field with low < high, and both ends must be valid values of
-    ControllerParams (e.g. gains >= 0); errors name the field as `bounds.<field>`.
+    ControllerParams or of the controller's parameters (e.g. gains >= 0); errors name the field
+    as `bounds.<field>`.
     """
     base = base or ControllerParams()
+    controller = controller or Controller()
+    tuned = controller.spec.tuned
+    merged = controller.spec.tuning_bounds()
     if bounds is None:
-        return dict(DEFAULT_BOUNDS)
+        return merged
     require(isinstance(bounds, Mapping), "bounds", "must be an object {field: [low, high]}")
-    merged = dict(DEFAULT_BOUNDS)
     for name, pair in bounds.items():
         field = f"bounds.{name}"
-        require(
-            name in TUNED_FIELDS, field, f"is not tuned; tuned fields: {', '.join(TUNED_FIELDS)}"
-        )
+        require(name in tuned, field, f"is not tuned; tuned fields: {', '.join(tuned)}")
         try:
             low, high = pair
         except (TypeError, ValueError):
@@ -85,7 +83,10 @@ def validate_bounds(
         require(low < high, field, f"needs low < high, got [{low:g}, {high:g}]")
         for value in (low, high):
             try:
-                replace(base, **{name: value})
+                if name in CONTROLLER_FIELDS:
+                    replace(base, **{name: value})
+                else:
+                    Controller(controller.name, {**controller.values, name: value})
             except InputError as exc:
                 raise InputError(field, f"{value:g} is not a valid value ({exc})") from None
         merged[name] = (low, high)
@@ -101,17 +102,20 @@ def _unreached_mm(waypoints: np.ndarray) -> np.ndarray:
 
 class TuningProblem(Problem):
     """Minimise (average cross-track error [mm], average velocity error [mm/s]) over the tuned
-    controller fields; paper §3, Table 2.
+    fields of a control law; paper §3, Table 2.
 
     Args:
         paths: one or more (n, 2) waypoint arrays [mm].
         start_poses: one (x [mm], y [mm], θ [rad]) or None per path; None starts at waypoint 0
             facing waypoint 1.
-        bounds: {field: (low, high)} overriding Table 2 for some of TUNED_FIELDS.
+        bounds: {field: (low, high)} overriding the law's bounds for some of its tuned fields.
         velocity_metric: the second objective, one of VELOCITY_METRICS.
-        base: the controller whose untuned fields (v_r, d_T, ...) every run uses.
+        base: the controller fields whose untuned values (v_r, d_T, ...) every run uses.
         robot: the robot; default the e-puck of Table 1.
         velocity_window_s: trailing window of the measured linear velocity [s].
+        controller: the control law (a name or a Controller whose untuned parameters every run
+            uses); default Kanayama's Eq. (7).
+        executor: where the batches run (`hilare_core.executor`); default this process.
     """
 
     def __init__(
@@ -124,7 +128,13 @@ class TuningProblem(Problem):
         base: ControllerParams | None = None,
         robot: RobotSpec | None = None,
         velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S,
+        controller: Controller | str | None = None,
+        executor=None,
     ) -> None:
+        self.controller = Controller(controller) if isinstance(controller, str) else controller
+        self.controller = self.controller or Controller()
+        self.tuned_fields = self.controller.spec.tuned
+        self.executor = executor
         require(
             isinstance(paths, Sequence) and len(paths) > 0,
             "paths",
@@ -148,7 +158,7 @@ class TuningProblem(Problem):
             else validate_start_pose(pose, f"start_poses[{i}]")
             for i, (w, pose) in enumerate(zip(self.waypoints, poses, strict=True))
         ]
-        self.parameter_bounds = validate_bounds(bounds, base)
+        self.parameter_bounds = validate_bounds(bounds, base, self.controller)
         self.base = base or ControllerParams()
         self.robot = robot or RobotSpec()
         # Bounds on the objectives of a run that arrives: it is never further from the path
@@ -173,28 +183,54 @@ class TuningProblem(Problem):
         segments = np.concatenate([np.hypot(*np.diff(w, axis=0).T) for w in self.waypoints])
         positive = segments[segments > 0.0]
         self._shortest_segment_mm = float(positive.min()) if len(positive) else 1.0
-        low, high = np.array([self.parameter_bounds[name] for name in TUNED_FIELDS]).T
-        super().__init__(n_var=len(TUNED_FIELDS), n_obj=2, xl=low, xu=high)
+        low, high = np.array([self.parameter_bounds[name] for name in self.tuned_fields]).T
+        # Decision vector column -> (column in the ControllerParams row | in the law row).
+        own = self.controller.spec.parameter_names
+        self._params_columns = [
+            (i, CONTROLLER_FIELDS.index(n)) for i, n in enumerate(self.tuned_fields) if n not in own
+        ]
+        self._law_columns = [
+            (i, 1 + own.index(n)) for i, n in enumerate(self.tuned_fields) if n in own
+        ]
+        super().__init__(n_var=len(self.tuned_fields), n_obj=2, xl=low, xu=high)
 
     def controller_matrix(self, X: np.ndarray) -> np.ndarray:
         """(N, 10) controller rows in CONTROLLER_FIELDS order: `base` with the tuned columns
-        taken from the (N, 5) decision vectors X."""
+        taken from the (N, n_var) decision vectors X."""
+        return self._rows(X, self.base.as_array(), self._params_columns)
+
+    def law_matrix(self, X: np.ndarray) -> np.ndarray:
+        """(N, LAW_SIZE) law rows: `controller` with its tuned parameters taken from X."""
+        return self._rows(X, self.controller.as_array(), self._law_columns)
+
+    @staticmethod
+    def _rows(X, template: np.ndarray, columns: list[tuple[int, int]]) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, dtype=np.float64))
-        rows = np.tile(self.base.as_array(), (len(X), 1))
-        rows[:, _TUNED_COLUMNS] = X
+        rows = np.tile(template, (len(X), 1))
+        for source, target in columns:
+            rows[:, target] = X[:, source]
         return rows
 
-    def decision_vector(self, params: ControllerParams) -> np.ndarray:
-        """The tuned fields of params, in TUNED_FIELDS order."""
-        return np.array([getattr(params, name) for name in TUNED_FIELDS])
+    def decision_vector(
+        self, params: ControllerParams, controller: Controller | None = None
+    ) -> np.ndarray:
+        """The tuned fields of params and controller (default the problem's), in
+        `tuned_fields` order."""
+        values = {**(controller or self.controller).values}
+        return np.array([values.get(n, getattr(params, n, None)) for n in self.tuned_fields])
 
     def params(self, x: Sequence[float]) -> ControllerParams:
         """The ControllerParams of one decision vector."""
         return ControllerParams(*self.controller_matrix(x)[0])
 
-    def objectives(self, param_sets) -> np.ndarray:
-        """(N, 2) objectives of N controllers (ControllerParams or (N, 10) rows), penalised for
-        runs that do not arrive (see the module docstring)."""
+    def controller_of(self, x: Sequence[float]) -> Controller:
+        """The Controller (law and parameters) of one decision vector."""
+        return controller_from_row(self.law_matrix(x)[0])
+
+    def objectives(self, param_sets, laws=None) -> np.ndarray:
+        """(N, 2) objectives of N controllers (ControllerParams or (N, 10) rows; `laws` as
+        simulate_batch's `controllers`, default the problem's controller), penalised for runs
+        that do not arrive (see the module docstring)."""
         per_path = []
         failed = False
         unreached_mm = 0.0
@@ -207,6 +243,8 @@ class TuningProblem(Problem):
                 start_pose=pose,
                 robot=self.robot,
                 velocity_window_s=self.velocity_window_s,
+                controllers=self.controller if laws is None else laws,
+                executor=self.executor,
             )
             per_path.append(np.column_stack([batch.metric(m) for m in self.objective_names]))
             failed = failed | (batch.metric("reached_goal") == 0.0)
@@ -217,12 +255,12 @@ class TuningProblem(Problem):
         return F
 
     def _evaluate(self, X, out, *args, **kwargs) -> None:
-        out["F"] = self.objectives(self.controller_matrix(X))
+        out["F"] = self.objectives(self.controller_matrix(X), self.law_matrix(X))
 
     def point(self, x: Sequence[float], f: Sequence[float]) -> dict:
         """A front point: {"params": {tuned field: value}, "objectives": {metric: value}}."""
         return {
-            "params": {name: float(v) for name, v in zip(TUNED_FIELDS, x, strict=True)},
+            "params": {name: float(v) for name, v in zip(self.tuned_fields, x, strict=True)},
             "objectives": {name: float(v) for name, v in zip(self.objective_names, f, strict=True)},
         }
 

@@ -17,6 +17,7 @@ from pymoo.termination.max_eval import MaximumFunctionCallTermination
 from pymoo.util.archive import RandomTruncation
 
 from hilare_core.controller import ControllerParams
+from hilare_core.controllers import Controller
 from hilare_core.errors import require
 from hilare_core.tuning.mopso import MOPSO
 from hilare_core.tuning.problem import UNREACHED_PENALTY, VELOCITY_METRICS, TuningProblem
@@ -88,6 +89,8 @@ class TuningResult:
         algorithm, seed: as given.
         evaluations: simulations run.
         paths: the tuning paths as {"waypoints": [[x, y], ...], "start_pose": [x, y, θ]}.
+        controller: the control law tuned; front points' "params" are its tuned fields
+            (`ControllerSpec.tuned`).
     """
 
     front: list[dict]
@@ -98,10 +101,12 @@ class TuningResult:
     seed: int
     evaluations: int
     paths: list[dict]
+    controller: str = "kanayama"
 
     def as_dict(self) -> dict:
-        """The front.json document of `hilare tune --out`."""
-        return {
+        """The front.json document of `hilare tune --out`; its "controller" key is left out for
+        Kanayama's law, as in the files written before there were other laws."""
+        document = {
             "front": self.front,
             "algorithm": self.algorithm,
             "seed": self.seed,
@@ -110,6 +115,9 @@ class TuningResult:
             "hypervolume": self.hypervolume,
             "reference_point": self.reference_point,
         }
+        if self.controller != "kanayama":
+            document["controller"] = self.controller
+        return document
 
 
 def reference_point(problem: TuningProblem) -> np.ndarray:
@@ -142,12 +150,15 @@ def evaluate_params(
     *,
     start_poses: list | None = None,
     velocity_metric: str = VELOCITY_METRICS[0],
+    controller: Controller | None = None,
 ) -> dict | None:
     """One parameter set scored as the tuning scores it (e.g. the paper's set, marked in the
     front plot like Fig. 6): a front-style point, or None if it misses the goal on a path."""
-    problem = TuningProblem(paths, start_poses, velocity_metric=velocity_metric, base=params)
+    problem = TuningProblem(
+        paths, start_poses, velocity_metric=velocity_metric, base=params, controller=controller
+    )
     x = problem.decision_vector(params)
-    F = problem.objectives(problem.controller_matrix(x))
+    F = problem.objectives(problem.controller_matrix(x), problem.law_matrix(x))
     return None if F[0, 0] >= UNREACHED_PENALTY else problem.point(x, F[0])
 
 
@@ -173,8 +184,13 @@ def run_tuning(
     velocity_metric: str = "avg_linear_velocity_error_mm_s",
     on_progress: Callable[[TuningProgress], None] | None = None,
     cancel: threading.Event | None = None,
+    controller: str | Controller = "kanayama",
+    executor=None,
 ) -> TuningResult:
-    """Tune (k1, k2, k3, v_max, ω_max) for least cross-track and velocity error; paper §3.
+    """Tune a control law's fields for least cross-track and velocity error; paper §3.
+
+    For Kanayama's law (the default) the fields are (k1, k2, k3, v_max, ω_max) within Table 2's
+    ranges; for the others `ControllerSpec.tuned` within `ControllerSpec.tuning_bounds()`.
 
     Args:
         paths: (n, 2) waypoint arrays [mm]; objectives are means over them.
@@ -189,6 +205,8 @@ def run_tuning(
             "avg_command_velocity_error_mm_s".
         on_progress: called after every iteration with a TuningProgress.
         cancel: when set, the run stops after the current iteration and returns what it has.
+        controller: the law tuned (a name, or a Controller giving its untuned parameters).
+        executor: where the simulations run (`hilare_core.executor`); same front everywhere.
 
     Raises:
         InputError: naming the field, for an unknown algorithm, evaluations < particles, bad
@@ -202,7 +220,14 @@ def run_tuning(
     particles = _require_int("particles", particles, 4)
     evaluations = _require_int("evaluations", evaluations, particles)
     seed = _require_int("seed", seed, 0)
-    problem = TuningProblem(paths, start_poses, bounds=bounds, velocity_metric=velocity_metric)
+    problem = TuningProblem(
+        paths,
+        start_poses,
+        bounds=bounds,
+        velocity_metric=velocity_metric,
+        controller=controller,
+        executor=executor,
+    )
     ref = reference_point(problem)
     solver = ALGORITHMS[algorithm](particles)
     cancelled = cancel is not None and cancel.is_set()
@@ -233,4 +258,5 @@ def run_tuning(
         seed=seed,
         evaluations=solver.evaluator.n_eval,
         paths=problem.path_documents(),
+        controller=problem.controller.name,
     )
