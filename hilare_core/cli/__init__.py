@@ -11,7 +11,7 @@ from hilare_core import __version__
 from hilare_core.errors import InputError
 
 # Subcommand modules of this package, in the order `hilare --help` lists them.
-SUBCOMMANDS = ("simulate", "presets", "plan", "tune")
+SUBCOMMANDS = ("simulate", "presets", "plan", "tune", "compare")
 
 
 class UsageError(Exception):

@@ -185,6 +185,7 @@ def run_tuning(
     on_progress: Callable[[TuningProgress], None] | None = None,
     cancel: threading.Event | None = None,
     controller: str | Controller = "kanayama",
+    base: ControllerParams | None = None,
     executor=None,
 ) -> TuningResult:
     """Tune a control law's fields for least cross-track and velocity error; paper §3.
@@ -206,6 +207,7 @@ def run_tuning(
         on_progress: called after every iteration with a TuningProgress.
         cancel: when set, the run stops after the current iteration and returns what it has.
         controller: the law tuned (a name, or a Controller giving its untuned parameters).
+        base: the untuned controller fields (v_r, d_T, ...); default the paper's.
         executor: where the simulations run (`hilare_core.executor`); same front everywhere.
 
     Raises:
@@ -225,6 +227,7 @@ def run_tuning(
         start_poses,
         bounds=bounds,
         velocity_metric=velocity_metric,
+        base=base,
         controller=controller,
         executor=executor,
     )
