@@ -2,7 +2,9 @@
 
 Runs the numba kernel on the `step` preset with the paper's set (single, full trace) and with
 N = 50 and N = 1000 random sets from Table 2's ranges (batched, metrics only), and the same
-kernel as plain Python (`py_func`) on a shorter run as the in-run baseline. Last line: JSON.
+kernel as plain Python (`py_func`) on a shorter run as the in-run baseline. Then the cost per
+tick of each control law (one thread, no trace, best of 7) on the `so` and `step` presets, against
+Kanayama's measured in the same run. Last line: JSON.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import time
 import numpy as np
 
 from hilare_core.controller import ControllerParams
+from hilare_core.controllers import CONTROLLER_NAMES, Controller
 from hilare_core.presets import get_preset
 from hilare_core.robot import RobotSpec
 from hilare_core.simulate import simulate, simulate_batch
@@ -79,9 +82,11 @@ def main() -> None:
         f"plain Python kernel on {python_ticks} ticks: {t_python * 1e9 / python_ticks:.0f} "
         f"ns/tick; numba {t_numba * 1e9 / python_ticks:.1f} ns/tick; speed-up {speedup:.0f}x"
     )
+    per_law = controller_costs(sim_module)
     print(
         json.dumps(
             {
+                "ns_per_tick_by_controller": per_law,
                 "ns_per_tick_single": round(ns_single, 3),
                 "ns_per_tick_batched": round(ns_batched[1000], 3),
                 "ns_per_tick_batched_n50": round(ns_batched[50], 3),
@@ -90,6 +95,29 @@ def main() -> None:
             }
         )
     )
+
+
+def controller_costs(sim_module) -> dict[str, dict[str, float]]:
+    """{preset: {controller: ns per tick}} of one metrics-only run on one thread."""
+    costs: dict[str, dict[str, float]] = {}
+    for name in ("so", "step"):
+        preset = get_preset(name)
+        costs[name] = {}
+        for law in CONTROLLER_NAMES:
+            args = sim_module.kernel_arguments(
+                preset.waypoints, preset.start_pose, RobotSpec(), ControllerParams(), 0.05,
+                controller=Controller(law),
+            )  # fmt: skip
+            args["trace"] = np.empty((0, len(sim_module.TRACE_COLUMNS)))
+            ticks = round(sim_module._kernel(**args)[1][4] * 1000)
+            elapsed = best_of(7, lambda a=args: sim_module._kernel(**a))
+            costs[name][law] = round(elapsed / ticks * 1e9, 3)
+        base = costs[name]["kanayama"]
+        print(
+            f"{name}: ns/tick per controller (one thread): "
+            + ", ".join(f"{law} {ns:.2f} ({ns / base:.2f}x)" for law, ns in costs[name].items())
+        )
+    return costs
 
 
 if __name__ == "__main__":

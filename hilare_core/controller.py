@@ -65,6 +65,16 @@ CONTROLLER_FIELDS = tuple(ControllerParams.__dataclass_fields__)
 
 
 @njit(cache=True)
+def robot_frame(
+    x_mm: float, y_mm: float, cos_theta: float, sin_theta: float, x_p_mm: float, y_p_mm: float
+) -> tuple[float, float]:
+    """(x_e, y_e) [mm]: the point p in the frame of the robot at (x, y) heading θ; Eq. (5)."""
+    dx = x_p_mm - x_mm
+    dy = y_p_mm - y_mm
+    return cos_theta * dx + sin_theta * dy, -sin_theta * dx + cos_theta * dy
+
+
+@njit(cache=True)
 def posture_error(
     x_mm: float, y_mm: float, cos_theta: float, sin_theta: float, x_wk_mm: float, y_wk_mm: float
 ) -> tuple[float, float, float, float]:
@@ -75,10 +85,9 @@ def posture_error(
     is computed; θ_e = atan2(sin θ_e, cos θ_e) lies in [-π, π]. d must be > 0 (Eq. 8 switches
     the waypoint before the robot reaches it).
     """
+    x_e, y_e = robot_frame(x_mm, y_mm, cos_theta, sin_theta, x_wk_mm, y_wk_mm)
     dx = x_wk_mm - x_mm
     dy = y_wk_mm - y_mm
-    x_e = cos_theta * dx + sin_theta * dy
-    y_e = -sin_theta * dx + cos_theta * dy
     distance = math.sqrt(dx * dx + dy * dy)
     return x_e, y_e, x_e / distance, y_e / distance
 

@@ -16,7 +16,10 @@ from numba import njit, prange
 from hilare_core.constraints import limit_angular, limit_linear, limit_motor
 from hilare_core.controller import ControllerParams, kanayama, posture_error, within_transition
 from hilare_core.controllers import Controller, controller_from_row
-from hilare_core.controllers.dispatch import KANAYAMA_ID, path_law
+from hilare_core.controllers.ids import KANAYAMA_ID, PURE_PURSUIT_ID, REGULATED_PURE_PURSUIT_ID
+from hilare_core.controllers.pure_pursuit import pure_pursuit
+from hilare_core.controllers.regulated import regulated_pure_pursuit
+from hilare_core.controllers.turn_then_go import turn_then_go
 from hilare_core.errors import require, require_finite
 from hilare_core.metrics import SUMMARY_FIELDS, cross_track_error, metrics_dict, path_length_mm
 from hilare_core.paths import default_start_pose, validate_start_pose, validate_waypoints
@@ -141,16 +144,24 @@ def _kernel(waypoints, start_pose, robot, ctrl, law, window_ticks, max_ticks, tr
             if k == n_wp:
                 reached = True
                 break
-            x_e, y_e, cos_e, sin_e = posture_error(
-                x, y, cos_t, sin_t, waypoints[k, 0], waypoints[k, 1]
-            )
             if law[0] == KANAYAMA_ID:
+                x_e, y_e, cos_e, sin_e = posture_error(
+                    x, y, cos_t, sin_t, waypoints[k, 0], waypoints[k, 1]
+                )
                 v_c, omega_c = kanayama(x_e, y_e, cos_e, sin_e, v_r, omega_r, k1, k2, k3)
+            elif law[0] == PURE_PURSUIT_ID:
+                v_c, omega_c = pure_pursuit(
+                    x, y, cos_t, sin_t, waypoints, k, seg_ux, seg_uy, seg_len, v_r, law[1]
+                )
+            elif law[0] == REGULATED_PURE_PURSUIT_ID:
+                v_c, omega_c = regulated_pure_pursuit(
+                    x, y, cos_t, sin_t, waypoints, k, seg_ux, seg_uy, seg_len, v_r, v_cmd, law
+                )
             else:
-                v_c, omega_c = path_law(
-                    law, x, y, cos_t, sin_t, cos_e, sin_e, waypoints, k, seg_ux, seg_uy, seg_len,
-                    v_r, v_cmd,
-                )  # fmt: skip
+                _, _, cos_e, sin_e = posture_error(
+                    x, y, cos_t, sin_t, waypoints[k, 0], waypoints[k, 1]
+                )
+                v_c, omega_c = turn_then_go(cos_e, sin_e, v_r, law[4], law[2], law[3])
             v_im = limit_linear(v_c, v_min, v_max)
             omega_im = limit_angular(omega_c, omega_min, omega_max)
             v_cmd, omega_cmd = limit_motor(v_im, omega_im, w_t, a_max)

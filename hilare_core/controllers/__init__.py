@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hilare_core.controllers.dispatch import (
+from hilare_core.controllers.ids import (
     KANAYAMA_ID,
     PURE_PURSUIT_ID,
     REGULATED_PURE_PURSUIT_ID,
@@ -225,7 +225,9 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     )
 }
 CONTROLLER_NAMES = tuple(CONTROLLERS)
-LAW_SIZE = 1 + max(len(spec.parameters) for spec in CONTROLLERS.values())
+# Values the kernel takes precomputed, after the parameters: {law: values -> [derived...]}.
+_DERIVED = {"turn_then_go": lambda values: [math.cos(values["heading_tolerance_rad"])]}
+LAW_SIZE = 1 + max(len(s.parameters) + (s.name in _DERIVED) for s in CONTROLLERS.values())
 LAW_PARAMETERS = tuple(dict.fromkeys(n for s in CONTROLLERS.values() for n in s.parameter_names))
 
 
@@ -277,10 +279,14 @@ class Controller:
         return CONTROLLERS[self.name]
 
     def as_array(self) -> np.ndarray:
-        """The kernel's law row: [law id, parameter values in spec order, zeros] (LAW_SIZE)."""
+        """The kernel's law row (LAW_SIZE): [law id, parameter values in spec order, values
+        derived from them (turn_then_go: cos of its tolerance), zeros]."""
+        values = list(self.values.values())
+        if self.name in _DERIVED:
+            values += _DERIVED[self.name](self.values)
         row = np.zeros(LAW_SIZE)
         row[0] = self.spec.law_id
-        row[1 : 1 + len(self.values)] = list(self.values.values())
+        row[1 : 1 + len(values)] = values
         return row
 
     def as_dict(self) -> dict:

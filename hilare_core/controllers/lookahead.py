@@ -12,7 +12,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def lookahead_point(x_mm, y_mm, waypoints, k, seg_ux, seg_uy, seg_len, lookahead_mm):
     """(x, y) [mm] of the first point ahead on segments k, k+1, ... at distance L from the robot.
 
@@ -42,7 +42,7 @@ def lookahead_point(x_mm, y_mm, waypoints, k, seg_ux, seg_uy, seg_len, lookahead
     return waypoints[k, 0], waypoints[k, 1]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def arc_curvature(x_g_mm: float, y_g_mm: float) -> float:
     """Curvature κ = 2·y_g / l² [1/mm] of the arc from the robot, tangent to its heading, through
     the goal point (x_g, y_g) in the robot frame, l² = x_g² + y_g² (Coulter 1992, §2)."""

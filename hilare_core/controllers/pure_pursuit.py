@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from numba import njit
 
-from hilare_core.controller import posture_error
+from hilare_core.controller import robot_frame
 from hilare_core.controllers.lookahead import arc_curvature, lookahead_point
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def pure_pursuit(
     x_mm, y_mm, cos_theta, sin_theta, waypoints, k, seg_ux, seg_uy, seg_len, v_r, lookahead_mm
 ):
@@ -16,5 +16,5 @@ def pure_pursuit(
     the look-ahead point L = lookahead_mm ahead (Coulter 1992; the point in the robot frame by
     Eq. (5))."""
     gx, gy = lookahead_point(x_mm, y_mm, waypoints, k, seg_ux, seg_uy, seg_len, lookahead_mm)
-    x_g, y_g, _, _ = posture_error(x_mm, y_mm, cos_theta, sin_theta, gx, gy)
+    x_g, y_g = robot_frame(x_mm, y_mm, cos_theta, sin_theta, gx, gy)
     return v_r, v_r * arc_curvature(x_g, y_g)

@@ -8,11 +8,11 @@ import math
 
 from numba import njit
 
-from hilare_core.controller import posture_error
+from hilare_core.controller import robot_frame
 from hilare_core.controllers.lookahead import arc_curvature, lookahead_point
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def adaptive_lookahead(
     v_mm_s: float, lookahead_time_s: float, min_lookahead_mm: float, max_lookahead_mm: float
 ) -> float:
@@ -20,17 +20,17 @@ def adaptive_lookahead(
     return min(max(abs(v_mm_s) * lookahead_time_s, min_lookahead_mm), max_lookahead_mm)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def curvature_regulation(v_mm_s: float, curvature: float, min_radius_mm: float) -> float:
     """v·r / r_min when the arc radius r = 1/|κ| is below r_min, else v [mm/s] (Nav2
-    `curvatureConstraint`, `regulated_linear_scaling_min_radius`)."""
-    radius = math.inf if curvature == 0.0 else 1.0 / abs(curvature)
-    if radius < min_radius_mm:
-        return v_mm_s * radius / min_radius_mm
+    `curvatureConstraint`, `regulated_linear_scaling_min_radius`); r < r_min is |κ|·r_min > 1."""
+    scale = abs(curvature) * min_radius_mm
+    if scale > 1.0:
+        return v_mm_s / scale
     return v_mm_s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def approach_regulation(
     v_mm_s: float, remaining_mm: float, approach_dist_mm: float, min_approach_mm_s: float
 ) -> float:
@@ -41,33 +41,38 @@ def approach_regulation(
     return min(v_mm_s, max(v_mm_s * remaining_mm / approach_dist_mm, min_approach_mm_s))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def remaining_path_mm(x_mm, y_mm, waypoints, k, seg_len, enough_mm):
-    """Path length [mm] from the robot over waypoint k to the goal, summed from the goal back
-    only until it reaches enough_mm (beyond that its exact value does not matter)."""
-    d = math.hypot(waypoints[k, 0] - x_mm, waypoints[k, 1] - y_mm)
+    """Path length [mm] from the robot over waypoint k to the goal, or a value >= enough_mm
+    once it is known to reach that (the segments are summed from the goal back only so far)."""
+    tail = 0.0
     j = waypoints.shape[0] - 1
-    while j > k and d < enough_mm:
-        d += seg_len[j]
+    while j > k and tail < enough_mm:
+        tail += seg_len[j]
         j -= 1
-    return d
+    if tail >= enough_mm:
+        return tail
+    dx = waypoints[k, 0] - x_mm
+    dy = waypoints[k, 1] - y_mm
+    return tail + math.sqrt(dx * dx + dy * dy)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def regulated_pure_pursuit(
-    x_mm, y_mm, cos_theta, sin_theta, waypoints, k, seg_ux, seg_uy, seg_len, v_r, v_prev, gains
+    x_mm, y_mm, cos_theta, sin_theta, waypoints, k, seg_ux, seg_uy, seg_len, v_r, v_prev, law
 ):
     """Control velocities (v_c [mm/s], ω_c = v_c·κ [rad/s]) of regulated pure pursuit.
 
-    gains: [t_L [s], L_min [mm], L_max [mm], r_min [mm], v_reg_min [mm/s], d_a [mm],
-    v_approach_min [mm/s]]; v_prev is the last command (the speed the look-ahead scales with).
-    v_c = approach(max(curvature(v_r), v_reg_min)) as in Nav2's `applyConstraints`.
+    law: the law row, law[1:8] = [t_L [s], L_min [mm], L_max [mm], r_min [mm], v_reg_min
+    [mm/s], d_a [mm], v_approach_min [mm/s]]; v_prev is the last command (the speed the
+    look-ahead scales with). v_c = approach(max(curvature(v_r), v_reg_min)) as in Nav2's
+    `applyConstraints`.
     """
-    lookahead = adaptive_lookahead(v_prev, gains[0], gains[1], gains[2])
+    lookahead = adaptive_lookahead(v_prev, law[1], law[2], law[3])
     gx, gy = lookahead_point(x_mm, y_mm, waypoints, k, seg_ux, seg_uy, seg_len, lookahead)
-    x_g, y_g, _, _ = posture_error(x_mm, y_mm, cos_theta, sin_theta, gx, gy)
+    x_g, y_g = robot_frame(x_mm, y_mm, cos_theta, sin_theta, gx, gy)
     curvature = arc_curvature(x_g, y_g)
-    v = max(curvature_regulation(v_r, curvature, gains[3]), gains[4])
-    remaining = remaining_path_mm(x_mm, y_mm, waypoints, k, seg_len, gains[5])
-    v = approach_regulation(v, remaining, gains[5], gains[6])
+    v = max(curvature_regulation(v_r, curvature, law[4]), law[5])
+    remaining = remaining_path_mm(x_mm, y_mm, waypoints, k, seg_len, law[6])
+    v = approach_regulation(v, remaining, law[6], law[7])
     return v, v * curvature

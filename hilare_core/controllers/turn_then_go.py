@@ -8,20 +8,20 @@ import math
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def turn_then_go(
     cos_theta_e: float,
     sin_theta_e: float,
     v_r: float,
-    tolerance_rad: float,
+    cos_tolerance: float,
     turn_gain: float,
     heading_gain: float,
 ) -> tuple[float, float]:
     """Control velocities (v_c [mm/s], ω_c [rad/s]) from the heading error θ_e of Eq. (6).
 
-    |θ_e| > tolerance: (0, k_turn·θ_e), a turn on the spot; else (v_r, k_head·θ_e).
+    |θ_e| > tolerance, i.e. cos θ_e < cos(tolerance): (0, k_turn·θ_e), a turn on the spot;
+    else (v_r, k_head·sin θ_e), sin θ_e within a few per cent of θ_e under the tolerance.
     """
-    theta_e = math.atan2(sin_theta_e, cos_theta_e)
-    if abs(theta_e) > tolerance_rad:
-        return 0.0, turn_gain * theta_e
-    return v_r, heading_gain * theta_e
+    if cos_theta_e < cos_tolerance:
+        return 0.0, turn_gain * math.atan2(sin_theta_e, cos_theta_e)
+    return v_r, heading_gain * sin_theta_e
