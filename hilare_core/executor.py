@@ -15,7 +15,7 @@ import numpy as np
 
 from hilare_core.errors import InputError, require
 
-DEFAULT_CHUNK_ROWS = 64
+MIN_CHUNK_ROWS = 16
 _ROW_ARGUMENTS = ("ctrl_sets", "law_sets", "max_ticks")
 
 
@@ -46,20 +46,23 @@ class DaskExecutor:
 
     Args:
         scheduler: a scheduler address ("tcp://host:8786") or a `distributed.Client`.
-        chunk_rows: rows per chunk (task); larger chunks spend less on scheduling.
+        chunk_rows: rows per chunk (task); default two chunks per worker thread of the cluster,
+            at least MIN_CHUNK_ROWS rows (larger chunks spend less on scheduling).
         numba_threads: numba threads per chunk on a worker (default 1: Dask's worker threads
             run chunks side by side).
     """
 
-    def __init__(self, scheduler, *, chunk_rows: int = DEFAULT_CHUNK_ROWS, numba_threads=1):
+    def __init__(self, scheduler, *, chunk_rows: int | None = None, numba_threads: int = 1):
         try:
             from distributed import Client
         except ImportError:
             raise InputError(
                 "scheduler", "needs dask and distributed: pip install 'hilare[cluster]'"
             ) from None
-        require(chunk_rows >= 1, "chunk_rows", f"must be >= 1, got {chunk_rows}")
-        self.chunk_rows = int(chunk_rows)
+        require(
+            chunk_rows is None or chunk_rows >= 1, "chunk_rows", f"must be >= 1, got {chunk_rows}"
+        )
+        self.chunk_rows = chunk_rows
         self.numba_threads = numba_threads
         self._owns_client = isinstance(scheduler, str)
         if self._owns_client:
@@ -73,12 +76,13 @@ class DaskExecutor:
     def chunks(self, batch: dict) -> list[dict]:
         """The batch cut into chunks of at most chunk_rows rows, in row order."""
         n_rows = len(batch["ctrl_sets"])
+        size = self.chunk_rows
+        if size is None:
+            threads = sum(self.client.nthreads().values()) or 1
+            size = max(MIN_CHUNK_ROWS, -(-n_rows // (2 * threads)))
         return [
-            {
-                **batch,
-                **{name: batch[name][start : start + self.chunk_rows] for name in _ROW_ARGUMENTS},
-            }
-            for start in range(0, n_rows, self.chunk_rows)
+            {**batch, **{name: batch[name][start : start + size] for name in _ROW_ARGUMENTS}}
+            for start in range(0, n_rows, size)
         ]
 
     def run_batch(self, batch: dict) -> tuple[np.ndarray, np.ndarray]:

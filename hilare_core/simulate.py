@@ -157,7 +157,7 @@ def _kernel(waypoints, start_pose, robot, ctrl, law, window_ticks, max_ticks, tr
                 v_c, omega_c = regulated_pure_pursuit(
                     x, y, cos_t, sin_t, waypoints, k, seg_ux, seg_uy, seg_len, v_r, v_cmd, law
                 )
-            else:
+            else:  # turn_then_go; law row [id, tolerance, k_turn, k_head, cos(tolerance)]
                 _, _, cos_e, sin_e = posture_error(
                     x, y, cos_t, sin_t, waypoints[k, 0], waypoints[k, 1]
                 )
