@@ -16,7 +16,12 @@ from numba import njit, prange
 from hilare_core.constraints import limit_angular, limit_linear, limit_motor
 from hilare_core.controller import ControllerParams, kanayama, posture_error, within_transition
 from hilare_core.controllers import Controller, controller_from_row
-from hilare_core.controllers.ids import KANAYAMA_ID, PURE_PURSUIT_ID, REGULATED_PURE_PURSUIT_ID
+from hilare_core.controllers.ids import (
+    KANAYAMA_ID,
+    PURE_PURSUIT_ID,
+    REGULATED_PURE_PURSUIT_ID,
+    TURN_THEN_GO_ID,
+)
 from hilare_core.controllers.pure_pursuit import pure_pursuit
 from hilare_core.controllers.regulated import regulated_pure_pursuit
 from hilare_core.controllers.turn_then_go import turn_then_go
@@ -138,7 +143,11 @@ def _kernel(waypoints, start_pose, robot, ctrl, law, window_ticks, max_ticks, tr
         k_before = k
         if until_control == 0:
             until_control = control_every
-            while k < n_wp and within_transition(x, y, waypoints[k, 0], waypoints[k, 1], d_t):
+            # turn_then_go hands over intermediate waypoints at its own distance law[4].
+            d_switch = law[4] if law[0] == TURN_THEN_GO_ID else d_t
+            while k < n_wp and within_transition(
+                x, y, waypoints[k, 0], waypoints[k, 1], d_t if k == n_wp - 1 else d_switch
+            ):
                 arrivals[k] = tick / rate
                 k += 1
             if k == n_wp:
@@ -157,11 +166,11 @@ def _kernel(waypoints, start_pose, robot, ctrl, law, window_ticks, max_ticks, tr
                 v_c, omega_c = regulated_pure_pursuit(
                     x, y, cos_t, sin_t, waypoints, k, seg_ux, seg_uy, seg_len, v_r, v_cmd, law
                 )
-            else:  # turn_then_go; law row [id, tolerance, k_turn, k_head, cos(tolerance)]
+            else:  # turn_then_go: [id, tolerance, k_turn, k_head, switch, cos(tolerance)]
                 _, _, cos_e, sin_e = posture_error(
                     x, y, cos_t, sin_t, waypoints[k, 0], waypoints[k, 1]
                 )
-                v_c, omega_c = turn_then_go(cos_e, sin_e, v_r, law[4], law[2], law[3])
+                v_c, omega_c = turn_then_go(cos_e, sin_e, v_r, law[5], law[2], law[3])
             v_im = limit_linear(v_c, v_min, v_max)
             omega_im = limit_angular(omega_c, omega_min, omega_max)
             v_cmd, omega_cmd = limit_motor(v_im, omega_im, w_t, a_max)

@@ -115,7 +115,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                     "look-ahead distance L to the goal point on the path [mm]",
                     True,
                 ),
-            ),  # fmt: skip
+            ),
             ("lookahead_mm", *LIMIT_FIELDS),
             "Coulter, CMU-RI-TR-92-01 (1992)",
         ),
@@ -181,7 +181,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                     (0.0, 40.0),
                     "least speed near the goal [mm/s]",
                 ),
-            ),  # fmt: skip
+            ),
             ("lookahead_time_s", "min_radius_mm", "approach_dist_mm", *LIMIT_FIELDS),
             "Macenski et al., Autonomous Robots 47 (2023); Nav2 nav2_regulated_pure_pursuit_"
             "controller (lookahead_time, min/max_lookahead_dist, regulated_linear_scaling_min_"
@@ -216,11 +216,27 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                     0.0,
                     1000.0,
                     (0.0, 10.0),
-                    "ω = this × heading error while driving [1/s]",
+                    "ω = this × sin(heading error) while driving [1/s]",
                 ),
-            ),  # fmt: skip
-            ("heading_tolerance_rad", "turn_gain_1_s", "heading_gain_1_s", *LIMIT_FIELDS),
-            "the plain stepper-robot practice: rotate in place, then drive straight",
+                Parameter(
+                    "switch_dist_mm",
+                    2.0,
+                    0.0,
+                    1000.0,
+                    (0.5, 27.0),
+                    "distance to an intermediate waypoint at which the next one becomes the "
+                    "reference; the goal is reached within d_t_mm [mm]",
+                    True,
+                ),
+            ),
+            (
+                "heading_tolerance_rad",
+                "turn_gain_1_s",
+                "heading_gain_1_s",
+                "switch_dist_mm",
+                *LIMIT_FIELDS,
+            ),
+            "the plain stepper-robot practice: drive to the corner, rotate in place, drive on",
         ),
     )
 }

@@ -1,5 +1,10 @@
-"""Turn then go: rotate on the spot towards the waypoint, then drive at v_r correcting the
-heading — the plain way to drive a stepper robot along a polyline."""
+"""Turn then go: drive to each corner, rotate on the spot towards the next waypoint, then drive
+at v_r correcting the heading — the plain way to drive a stepper robot along a polyline.
+
+Its waypoint switch differs from the others' (documented in docs/controllers.md): the reference
+moves on within switch_dist_mm of an intermediate waypoint (Eq. 8 with that distance), so the
+robot turns at the corner; the goal still counts as reached within d_T.
+"""
 
 from __future__ import annotations
 

@@ -163,3 +163,21 @@ def test_law_rows_round_trip(name):
     row = controller.as_array()
     assert row.shape == (LAW_SIZE,)
     assert controller_from_row(row) == controller
+
+
+def test_turn_then_go_reaches_each_corner_within_its_switch_distance():
+    path = get_preset("step")
+    controller = Controller("turn_then_go", {"switch_dist_mm": 3.0})
+    result = simulate(path.waypoints, start_pose=path.start_pose, controller=controller)
+    trace = result.trace
+    x = np.r_[path.start_pose[0], trace[:, 1]]
+    y = np.r_[path.start_pose[1], trace[:, 2]]
+    arrivals = result.metrics["waypoint_arrival_s"]
+    for i, t_s in enumerate(arrivals, start=1):
+        tick = round(t_s * 1000)  # the control instant at which waypoint i was passed
+        distance = math.hypot(x[tick] - path.waypoints[i, 0], y[tick] - path.waypoints[i, 1])
+        limit = ControllerParams().d_t_mm if i == len(path.waypoints) - 1 else 3.0
+        assert distance <= limit
+    # It turns at the corners: with the d_T switch of the others it would leave each corner
+    # 27 mm early and drift up to 27 mm off the next line.
+    assert result.metrics["max_cross_track_error_mm"] < 5.0
