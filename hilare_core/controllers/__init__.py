@@ -3,7 +3,10 @@
 their equations.
 
 A `Controller` is a validated choice of law and parameter values; `as_array()` is the law row
-the kernel takes ([id, parameters..., 0 padding], LAW_SIZE wide).
+the kernel takes ([id, parameters..., derived values, 0 padding], LAW_SIZE wide). The law
+functions (one module per law) are compiled with `_nrt=False`: they allocate nothing, and
+without numba's reference counting the path arrays cost nothing to pass (docs/controllers.md,
+"In the kernel").
 """
 
 from __future__ import annotations
