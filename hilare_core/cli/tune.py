@@ -272,7 +272,7 @@ def summary_text(result: TuningResult, paper: dict | None, picked: dict | None) 
         f"{len(result.front)} front points, hypervolume {result.hypervolume:.2f} "
         f"(reference {result.reference_point[names[0]]:g} mm, "
         f"{result.reference_point[names[1]]:g} mm/s)",
-        " ".join([f"{'#':>3}", *(f"{_short(n):>8}" for n in tuned), f"{'CTE mm':>8}", "vel mm/s"]),
+        " ".join([f"{'#':>3}", *(f"{_short(n):>{_width(n)}}" for n in tuned), "  CTE mm vel mm/s"]),
     ]
     for i, point in enumerate(result.front):
         lines.append(f"{i:>3} {_row(point)}")
@@ -294,10 +294,14 @@ def _short(name: str) -> str:
     """A field name without its unit suffix, for a column head."""
     for unit in ("_mm_s", "_rad_s", "_rad", "_mm", "_1_s", "_s"):
         if name.endswith(unit):
-            return name[: -len(unit)][:8]
-    return name[:8]
+            return name[: -len(unit)]
+    return name
+
+
+def _width(name: str) -> int:
+    return max(8, len(_short(name)))
 
 
 def _row(point: dict) -> str:
-    values = [f"{v:8.4g}" for v in point["params"].values()]
+    values = [f"{v:{_width(n)}.4g}" for n, v in point["params"].items()]
     return " ".join(values + [f"{f:8.3f}" for f in point["objectives"].values()])

@@ -181,3 +181,27 @@ def test_turn_then_go_reaches_each_corner_within_its_switch_distance():
     # It turns at the corners: with the d_T switch of the others it would leave each corner
     # 27 mm early and drift up to 27 mm off the next line.
     assert result.metrics["max_cross_track_error_mm"] < 5.0
+
+
+@pytest.mark.parametrize(
+    ("preset", "cte_mm", "velocity_mm_s", "duration_s"),
+    [
+        ("step", 6.32, 4.77, 30.3),
+        ("rectangle", 4.34, 2.81, 34.3),
+        ("so", 5.59, 1.42, 65.4),
+        ("prm", 2.14, 1.00, 35.3),
+    ],
+)
+def test_kanayama_still_gives_the_readmes_reproduction_table(
+    preset, cte_mm, velocity_mm_s, duration_s
+):
+    # The README's "Reproduction" table, written before there were other laws; the default and
+    # the explicit kanayama controller give the same run.
+    path = get_preset(preset)
+    default = simulate(path.waypoints, start_pose=path.start_pose)
+    explicit = simulate(path.waypoints, start_pose=path.start_pose, controller=Controller())
+    assert np.array_equal(default.trace, explicit.trace)
+    m = default.metrics
+    assert round(m["avg_cross_track_error_mm"], 2) == cte_mm
+    assert round(m["avg_linear_velocity_error_mm_s"], 2) == velocity_mm_s
+    assert round(m["duration_s"], 1) == duration_s
