@@ -40,7 +40,7 @@ _BAR_WIDTH = 30
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("tune", help="tune the controller gains and limits with MOPSO")
+    parser = subparsers.add_parser("tune", help="tune a controller's gains and limits with MOPSO")
     parser.add_argument(
         "--controller",
         choices=CONTROLLER_NAMES,
