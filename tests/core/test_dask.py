@@ -10,15 +10,15 @@ from hilare_core.presets import get_preset
 from hilare_core.simulate import simulate_batch
 from hilare_core.tuning import run_tuning
 
-distributed = pytest.importorskip(
-    "distributed", reason="dask/distributed not installed (pip install -e '.[cluster]')"
-)
-
 L_PATH = np.array([[0.0, 0.0], [150.0, 0.0], [150.0, 150.0]])
 
 
 @pytest.fixture(scope="module")
 def executor():
+    # Imported here, not at collection, so the session's other tests never load distributed.
+    distributed = pytest.importorskip(
+        "distributed", reason="dask/distributed not installed (pip install -e '.[cluster]')"
+    )
     from hilare_core.executor import DaskExecutor
 
     with distributed.LocalCluster(
