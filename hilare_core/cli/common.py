@@ -8,10 +8,11 @@ from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
+from hilare_core.controllers import CONTROLLER_NAMES
 from hilare_core.disturbance import MAX_SEED, PROFILES, get_disturbance, validate_seed
 from hilare_core.errors import InputError, require, require_finite
 from hilare_core.logs import write_atomic
-from hilare_core.parameters import apply_assignments
+from hilare_core.parameters import apply_assignments, controller_assignments
 from hilare_core.paths import load_waypoints
 from hilare_core.presets import preset_scenario
 from hilare_core.scenario import Scenario, load_scenario
@@ -40,18 +41,25 @@ def parse_set_options(options: list[str]) -> dict[str, float]:
     return result
 
 
-def load_params_file(path: str) -> dict[str, float]:
-    """Parameter fields from a JSON file: `{"params": {name: value}}` or a flat `{name: value}`."""
+def load_params_file(path: str) -> tuple[str | None, dict[str, float]]:
+    """(controller name or None, parameter fields) from a JSON file: `{"controller": name,
+    "params": {name: value}}` (a `hilare tune --pick-out` file) or a flat `{name: value}`."""
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
         raise InputError("--params", f"cannot read {path} ({exc.__class__.__name__})") from None
     except json.JSONDecodeError as exc:
         raise InputError("--params", f"{path} is not valid JSON ({exc.msg})") from None
+    controller = data.pop("controller", None) if isinstance(data, dict) else None
+    require(
+        controller is None or isinstance(controller, str),
+        "--params",
+        f"{path}: controller must be a name",
+    )
     if isinstance(data, dict) and isinstance(data.get("params"), dict):
         data = data["params"]
     require(isinstance(data, dict), "--params", f"{path} must hold a JSON object of parameters")
-    return {str(k): require_finite(str(k), v) for k, v in data.items()}
+    return controller, {str(k): require_finite(str(k), v) for k, v in data.items()}
 
 
 def add_run_arguments(parser) -> None:
@@ -64,6 +72,11 @@ def add_run_arguments(parser) -> None:
     )
     parser.add_argument(
         "--start", nargs=3, type=float, metavar=("X", "Y", "THETA"), help="start pose [mm, mm, rad]"
+    )
+    parser.add_argument(
+        "--controller",
+        choices=CONTROLLER_NAMES,
+        help="the control law (default: the --params file's, else the scenario's, else kanayama)",
     )
     parser.add_argument(
         "--params", metavar="FILE", help='JSON {"params": {name: value}} (e.g. a tuned front point)'
@@ -117,8 +130,12 @@ def run_scenario(args) -> Scenario:
         changes["disturbance"] = get_disturbance(args.disturbance, "--disturbance")
     if getattr(args, "seed", None) is not None:
         changes["seed"] = validate_seed(args.seed, "--seed")
-    assignments = load_params_file(args.params) if args.params else {}
+    file_law, assignments = load_params_file(args.params) if args.params else (None, {})
     assignments.update(parse_set_options(args.set))
+    law = args.controller or file_law or scenario.controller.name
+    base = scenario.controller.values if law == scenario.controller.name else {}
+    controller, assignments = controller_assignments(law, {**base, **assignments}, "--controller")
+    changes["controller"] = controller
     changes["robot"], changes["params"] = apply_assignments(
         assignments, scenario.robot, scenario.params
     )
@@ -155,3 +172,15 @@ def options_named(options: dict[str, str]):
         if field in options:
             raise InputError(options[field], exc.rule) from None
         raise
+
+
+def scheduler_executor(address: str | None):
+    """A DaskExecutor on the scheduler at address, or None (run here) when no address."""
+    if address is None:
+        return None
+    from hilare_core.executor import DaskExecutor
+
+    try:
+        return DaskExecutor(address)
+    except InputError as exc:
+        raise InputError("--scheduler", exc.rule) from None

@@ -10,6 +10,7 @@ from hilare_core.cli.common import (
     add_run_arguments,
     print_json,
     run_scenario,
+    scheduler_executor,
 )
 from hilare_core.montecarlo import MonteCarloProgress, MonteCarloResult, run_monte_carlo
 
@@ -33,6 +34,11 @@ def register(subparsers) -> None:
     )
     add_disturbance_arguments(parser, default="experiment")
     parser.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="run the chunks on this Dask scheduler's workers (extra `cluster`)",
+    )
+    parser.add_argument(
         "--json",
         action="store_true",
         help='print {"runs", "reached_fraction", "mean", "std", "ci95", "seeds"}',
@@ -42,17 +48,24 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     scenario = run_scenario(args)
-    result = run_monte_carlo(
-        scenario.waypoints,
-        start_pose=scenario.resolved_start_pose(),
-        robot=scenario.robot,
-        params=scenario.params,
-        velocity_window_s=scenario.velocity_window_s,
-        disturbance=scenario.disturbance,
-        runs=args.runs,
-        seed=scenario.seed,
-        on_progress=None if args.json else _progress(args.runs),
-    )
+    executor = scheduler_executor(args.scheduler)
+    try:
+        result = run_monte_carlo(
+            scenario.waypoints,
+            start_pose=scenario.resolved_start_pose(),
+            robot=scenario.robot,
+            params=scenario.params,
+            velocity_window_s=scenario.velocity_window_s,
+            disturbance=scenario.disturbance,
+            runs=args.runs,
+            seed=scenario.seed,
+            on_progress=None if args.json else _progress(args.runs),
+            controller=scenario.controller,
+            executor=executor,
+        )
+    finally:
+        if executor is not None:
+            executor.close()
     if args.json:
         print_json(result.summary())
     else:
