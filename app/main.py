@@ -11,8 +11,9 @@ from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 from fastapi_offline import FastAPIOffline
 
-from app.api import health, plan, presets, runs, scene, text, tune
+from app.api import experiments, health, plan, presets, runs, scene, text, tune
 from app.errors import install_error_handlers
+from app.experiments import ExperimentManager
 from app.runs import RunManager
 from app.scene import relay
 from app.scene.model import SceneModel
@@ -48,20 +49,29 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             max_evaluations=settings.max_tune_evaluations,
             max_run_duration_s=settings.max_run_duration_s,
         )
+        experimenter = ExperimentManager(
+            storage,
+            queue_size=settings.experiment_queue_size,
+            max_run_duration_s=settings.max_run_duration_s,
+        )
         manager.start()
         tuner.start()
+        experimenter.start()
         app.state.runs, app.state.tuner = manager, tuner
+        app.state.experiments = experimenter
         app.state.scene = ViserScene(
             SceneModel(),
             manager,
             tuner,
             port=settings.viser_port,
             publish_hz=settings.publish_hz,
+            experiments=experimenter,
         )
         try:
             app.state.scene.start()
             yield
         finally:
+            await asyncio.to_thread(experimenter.stop)
             await asyncio.to_thread(tuner.stop)
             await asyncio.to_thread(manager.stop)
             app.state.scene.stop()
@@ -73,7 +83,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     install_error_handlers(app)
-    for module in (health, presets, runs, plan, tune, scene, text, relay):
+    for module in (health, presets, runs, experiments, plan, tune, scene, text, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"
 

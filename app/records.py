@@ -22,6 +22,7 @@ class RunSummary(JobRecord):
     log_rows: int | None = Field(description="rows (1 ms ticks) of the log; null: no log")
     logs: dict[str, str] | None = Field(description="URLs of the CSV and JSON logs")
     progress: float | None = Field(description="0-1 while queued, running, paused, done")
+    seed: int = Field(description="the run's seed (its disturbance's random numbers)")
 
 
 class RunRecord(RunSummary):
@@ -31,6 +32,14 @@ class RunRecord(RunSummary):
     start_pose: tuple[float, float, float]
     params: dict[str, float] = Field(description="every controller and robot field")
     velocity_window_s: float
+    disturbance: dict[str, float] = Field(
+        description="every field of the run's disturbance profile (all 0: the ideal model)"
+    )
+    drawn: dict[str, float] | None = Field(
+        None,
+        description="what the seed drew: true start pose, wheel diameters [mm], track width "
+        "[mm]; null until the run ends",
+    )
 
 
 class FrontPoint(BaseModel):
@@ -54,3 +63,22 @@ class TuneRecord(JobRecord):
     front: list[FrontPoint] = Field(description="non-dominated points, by cross-track error")
     hypervolume: float | None
     reference_point: dict[str, float] | None
+
+
+class ExperimentRecord(JobRecord):
+    """A Monte Carlo experiment: its request, progress and result."""
+
+    preset: str | None
+    waypoints: list[tuple[float, float]]
+    start_pose: tuple[float, float, float]
+    params: dict[str, float] = Field(description="every controller and robot field")
+    velocity_window_s: float
+    runs: int = Field(description="runs requested")
+    seed: int = Field(description="the experiment's seed; run i's is `result.seeds[i]`")
+    disturbance: dict[str, float] = Field(description="every field of the runs' profile")
+    progress: float = Field(description="0-1")
+    runs_done: int = Field(description="runs simulated so far")
+    result: dict[str, Any] | None = Field(
+        description="as `hilare montecarlo --json`: runs, reached_fraction, mean, std, ci95, "
+        "seeds; null until it ends"
+    )

@@ -16,7 +16,8 @@ Interface (all methods are thread-safe; they raise `InputError` for bad input, `
     manager = RunManager(storage, workers=2, queue_size=64, publish_hz=60)
     manager.start() / manager.stop()            # stop interrupts what is left and joins threads
     record = manager.submit(waypoints, start_pose=None, params={"k2": 3.0},
-                            velocity_window_s=0.05, realtime=True, speed=10, source="gui")
+                            velocity_window_s=0.05, realtime=True, speed=10, source="gui",
+                            disturbance="experiment", seed=7)
     # or manager.submit(preset="so", ...); record is the dict GET /api/runs/{id} returns
     manager.get(run_id); manager.list(limit=50, offset=0) -> (records, total)
     manager.pause(run_id); manager.resume(run_id); manager.cancel(run_id); manager.delete(run_id)
@@ -60,10 +61,12 @@ from app.jobs import (
     check_source,
     resolve_path,
 )
+from app.disturbance_input import resolve_disturbance
 from app.playback import Pose, RunningMetrics
 from app.records import RunRecord, RunSummary
 from app.storage import Storage, now_iso
 from hilare_core.controller import ControllerParams
+from hilare_core.disturbance import DisturbanceProfile, get_disturbance, validate_seed
 from hilare_core.errors import require, require_finite
 from hilare_core.logs import write_log_csv, write_log_json
 from hilare_core.parameters import apply_assignments
@@ -77,7 +80,7 @@ BATCH, REALTIME = "batch", "realtime"  # the worker pools
 # Columns of GET /api/runs: the record without its (possibly long) inputs.
 _SUMMARY_COLUMNS = (
     "id", "created_at", "started_at", "finished_at", "status", "source", "realtime",
-    "speed", "preset", "metrics", "error", "log_rows",
+    "speed", "preset", "metrics", "error", "log_rows", "seed",
 )  # fmt: skip
 _LOG_WRITERS = {"csv": write_log_csv, "json": write_log_json}
 
@@ -102,6 +105,8 @@ class Run(Job):
     robot: RobotSpec = RobotSpec()
     params: ControllerParams = ControllerParams()
     velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S
+    disturbance: DisturbanceProfile = DisturbanceProfile()
+    seed: int = 0
     paused: bool = False
     played_s: float = 0.0  # simulated time played before `anchor`
     anchor: float | None = None  # monotonic time the playback last started; None when held
@@ -126,6 +131,8 @@ class Run(Job):
             params=self.params,
             velocity_window_s=self.velocity_window_s,
             max_duration_s=max_duration_s,
+            disturbance=self.disturbance,
+            seed=self.seed,
         )
 
 
@@ -134,7 +141,8 @@ def _merge_poses(last: RunEvent, new: RunEvent) -> RunEvent | None:
     if not (last.pose and new.pose and last.job_id == new.job_id):
         return None
     trail = np.concatenate([last.pose.trail_xy_mm, new.pose.trail_xy_mm])
-    return replace(new, pose=replace(new.pose, trail_xy_mm=trail))
+    true_trail = np.concatenate([last.pose.true_trail_xy_mm, new.pose.true_trail_xy_mm])
+    return replace(new, pose=replace(new.pose, trail_xy_mm=trail, true_trail_xy_mm=true_trail))
 
 
 class RunManager(JobManager[Run, RunEvent, RunRecord]):
@@ -172,6 +180,8 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         realtime: bool = False,
         speed: float = 1.0,
         source: str = "api",
+        disturbance=None,
+        seed: int = 0,
     ) -> RunRecord:
         """Validate and queue a run; returns its record (status `queued`).
 
@@ -183,8 +193,13 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             velocity_window_s: trailing window of the measured linear velocity [s].
             realtime: play back at `speed` × real time (1-100) instead of as fast as possible.
             source: "api" or "gui".
+            disturbance: a profile name (`ideal`, `experiment`), a mapping of its fields or a
+                DisturbanceProfile (`app.disturbance_input`); None is `ideal`.
+            seed: the run's seed, an int in [0, 2^63 - 1].
         """
         check_source(source)
+        profile = resolve_disturbance(disturbance)
+        seed = validate_seed(seed)
         speed = require_finite("speed", speed)
         require(
             MIN_SPEED <= speed <= MAX_SPEED,
@@ -206,6 +221,8 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             robot=robot,
             params=ctrl,
             velocity_window_s=window_s,
+            disturbance=profile,
+            seed=seed,
         )
         row = {
             "id": run.id,
@@ -218,6 +235,8 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             "start_pose": list(pose),
             "params": {**asdict(ctrl), **asdict(robot)},
             "velocity_window_s": window_s,
+            "disturbance": asdict(profile),
+            "seed": seed,
         }
         return self._enqueue(run, row)
 
@@ -233,6 +252,9 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             velocity_window_s=record.velocity_window_s,
             trace=self._storage.load_trace(run_id),
             metrics=record.metrics or {},
+            disturbance=get_disturbance(record.disturbance),
+            seed=record.seed,
+            drawn=record.drawn,
         )
 
     def log_path(self, run_id: str, fmt: str) -> Path:
@@ -318,7 +340,17 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             if row["log_rows"] is not None
             else None
         )
-        return {**row, "url": url, "logs": logs, "progress": progress}
+        # Runs stored before disturbances existed were ideal runs of seed 0.
+        seed = 0 if row.get("seed") is None else row["seed"]
+        disturbance = row.get("disturbance") or asdict(DisturbanceProfile())
+        return {
+            **row,
+            "url": url,
+            "logs": logs,
+            "progress": progress,
+            "seed": seed,
+            "disturbance": disturbance,
+        }
 
     # The player ----------------------------------------------------------------------------
 
@@ -374,7 +406,11 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         fields = {}
         try:
             self._storage.save_trace(run.id, result.trace)
-            fields = {"metrics": result.metrics, "log_rows": len(result.trace)}
+            fields = {
+                "metrics": result.metrics,
+                "log_rows": len(result.trace),
+                "drawn": result.drawn_values,
+            }
         except OSError as exc:
             logger.exception("run %s: cannot write its log", run.id)
             status, error = JobStatus.FAILED, f"cannot write the log: {exc}"

@@ -26,6 +26,7 @@ class Settings(BaseSettings):
             its timeout, 2 × path length / v_r + 20 s.
         tune_queue_size: tuning jobs that may wait while one runs; more get 429.
         max_tune_evaluations: largest evaluation budget of a tuning job.
+        experiment_queue_size: Monte Carlo experiments that may wait while one runs.
         static_dir: the landing page and its assets.
         viser_port: the browser scene's viser server, on 127.0.0.1 only (0: any free port);
             browsers reach it through the app's own port.
@@ -42,5 +43,6 @@ class Settings(BaseSettings):
     max_run_duration_s: float = Field(900.0, gt=0, le=86_400)
     tune_queue_size: int = Field(4, ge=1, le=100)
     max_tune_evaluations: int = Field(100_000, ge=1)
+    experiment_queue_size: int = Field(4, ge=1, le=100)
     static_dir: Path = STATIC_DIR
     viser_port: int = Field(0, ge=0, le=65535)

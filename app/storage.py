@@ -2,7 +2,7 @@
 
 Layout of the data dir::
 
-    hilare.sqlite3        tables `runs` and `tune_jobs` (JSON in the text columns)
+    hilare.sqlite3        tables `runs`, `tune_jobs` and `experiments` (JSON in the text columns)
     logs/<run id>.npy     the full 1 ms trace (ticks × TRACE_COLUMNS, float64), written atomically
     logs/<run id>.csv     the CSV log, rendered from the trace on first download (atomically)
     logs/<run id>.json    the JSON log, likewise
@@ -65,12 +65,36 @@ CREATE TABLE IF NOT EXISTS tune_jobs (
     reference_point TEXT,
     error TEXT
 );
+CREATE TABLE IF NOT EXISTS experiments (
+    seq INTEGER PRIMARY KEY AUTOINCREMENT,
+    id TEXT NOT NULL UNIQUE,
+    created_at TEXT NOT NULL,
+    started_at TEXT,
+    finished_at TEXT,
+    status TEXT NOT NULL,
+    source TEXT NOT NULL,
+    request TEXT NOT NULL,
+    progress REAL NOT NULL,
+    runs_done INTEGER NOT NULL,
+    result TEXT,
+    error TEXT
+);
 """
-_JSON_COLUMNS = frozenset(
-    {"waypoints", "start_pose", "params", "metrics", "request", "front", "reference_point"}
+# Columns added to a table after its first release: (table, column, SQL type); a data dir made
+# before gets them (NULL in its old rows) when it is opened.
+_ADDED_COLUMNS = (
+    ("runs", "disturbance", "TEXT"),
+    ("runs", "seed", "INTEGER"),
+    ("runs", "drawn", "TEXT"),
 )
+_JSON_COLUMNS = frozenset(
+    {
+        "waypoints", "start_pose", "params", "metrics", "request", "front", "reference_point",
+        "disturbance", "drawn", "result",
+    }
+)  # fmt: skip
 _BOOL_COLUMNS = frozenset({"realtime"})
-_TABLES = frozenset({"runs", "tune_jobs"})
+_TABLES = frozenset({"runs", "tune_jobs", "experiments"})
 
 
 def now_iso() -> str:
@@ -114,6 +138,10 @@ class Storage:
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.executescript(_SCHEMA)
+        for table, column, kind in _ADDED_COLUMNS:
+            present = {row["name"] for row in self._db.execute(f"PRAGMA table_info({table})")}
+            if column not in present:
+                self._db.execute(f"ALTER TABLE {table} ADD COLUMN {column} {kind}")
 
     def close(self) -> None:
         """Close the database (the WAL is checkpointed)."""

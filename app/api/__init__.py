@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fastapi import Request
 
+from app.experiments import ExperimentManager
 from app.runs import RunManager
 from app.tuning_jobs import TuneManager
 
@@ -16,3 +17,8 @@ def run_manager(request: Request) -> RunManager:
 def tune_manager(request: Request) -> TuneManager:
     """The app's TuneManager (a FastAPI dependency)."""
     return request.app.state.tuner
+
+
+def experiment_manager(request: Request) -> ExperimentManager:
+    """The app's ExperimentManager (a FastAPI dependency)."""
+    return request.app.state.experiments

@@ -6,7 +6,7 @@ from typing import Any
 
 from fastapi import APIRouter, Depends, Query, Response
 from fastapi.responses import FileResponse
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat, StrictInt
 
 from app.api import run_manager
 from app.api.models import JobCreated, PathSpec
@@ -33,6 +33,8 @@ class RunRequest(PathSpec):
                     "realtime": True,
                     "speed": 10,
                 },
+                {"preset": "rectangle", "disturbance": "experiment", "seed": 7},
+                {"preset": "so", "disturbance": {"slip_sigma": 0.05}, "seed": 1},
             ]
         },
     )
@@ -50,6 +52,12 @@ class RunRequest(PathSpec):
         description="× real time for realtime runs",
         json_schema_extra={"minimum": MIN_SPEED, "maximum": MAX_SPEED},
     )
+    disturbance: str | dict[str, Any] | None = Field(
+        None,
+        description="the robot's errors: a profile name (`ideal`, `experiment`) or an object of "
+        "its fields (missing ones 0), as `hilare simulate --disturbance`; default `ideal`",
+    )
+    seed: StrictInt = Field(0, description="the run's seed, 0 ... 2^63 - 1")
 
 
 class RunList(BaseModel):
@@ -85,6 +93,8 @@ def submit_run(request: RunRequest, response: Response, runs: RunManager = Manag
         realtime=request.realtime,
         speed=request.speed,
         source="api",
+        disturbance=request.disturbance,
+        seed=request.seed,
     )
     response.headers["Location"] = record.url
     return record

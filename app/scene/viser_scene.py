@@ -20,6 +20,7 @@ from collections.abc import Iterator
 
 import viser
 
+from app.experiments import ExperimentManager
 from app.runs import RunManager
 from app.scene import geometry
 from app.scene.layers import SceneLayers
@@ -60,8 +61,10 @@ class ViserScene:
         port: int = 0,
         publish_hz: float = 60.0,
         panels: tuple[type[Panel], ...] = PANELS,
+        experiments: ExperimentManager | None = None,
     ) -> None:
         self.model = model
+        self.experiments = experiments
         self.runs = runs
         self.tuner = tuner
         self._requested_port = port
@@ -96,7 +99,15 @@ class ViserScene:
             publish_hz=self._publish_hz,
             drawn_waypoints=lambda: [list(p) for p in self.model.snapshot().waypoints],
         )
-        ctx = PanelContext(server, self.model, self.runs, self.tuner, layers, self.publisher)
+        ctx = PanelContext(
+            server,
+            self.model,
+            self.runs,
+            self.tuner,
+            layers,
+            self.publisher,
+            experiments=self.experiments,
+        )
         self.panels = build_panels(ctx, self._panel_kinds)
         layers.draw_static()
         server.scene.on_click()(self._on_scene_click)  # type: ignore[arg-type]  # async is fine

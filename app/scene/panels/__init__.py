@@ -21,6 +21,7 @@ from typing import ClassVar, TypeVar
 
 import viser
 
+from app.experiments import ExperimentManager
 from app.runs import RunManager
 from app.scene.layers import SceneLayers
 from app.scene.model import SceneModel, SceneState
@@ -32,7 +33,8 @@ P = TypeVar("P", bound="Panel")
 
 @dataclass
 class PanelContext:
-    """What a panel works with; `panels` holds the tabs built so far (see `panel`)."""
+    """What a panel works with; `panels` holds the tabs built so far (see `panel`);
+    `experiments` is None in a scene built without one."""
 
     server: viser.ViserServer
     model: SceneModel
@@ -41,6 +43,7 @@ class PanelContext:
     layers: SceneLayers
     publisher: Publisher
     panels: list[Panel] = field(default_factory=list)
+    experiments: ExperimentManager | None = None
 
     @property
     def gui(self) -> viser.GuiApi:
