@@ -97,7 +97,7 @@ class ExperimentManager(JobManager[ExperimentJob, JobEvent, ExperimentRecord]):
         """
         check_source(source)
         require(
-            isinstance(runs, int) and not isinstance(runs, bool) and 1 <= runs <= MAX_EXPERIMENT_RUNS,
+            type(runs) is int and 1 <= runs <= MAX_EXPERIMENT_RUNS,
             "runs",
             f"must be an integer in [1, {MAX_EXPERIMENT_RUNS}], got {runs!r}",
         )

@@ -49,6 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
+from app.disturbance_input import resolve_disturbance
 from app.errors import Conflict
 from app.jobs import (
     ACTIVE_STATUSES,
@@ -61,7 +62,6 @@ from app.jobs import (
     check_source,
     resolve_path,
 )
-from app.disturbance_input import resolve_disturbance
 from app.playback import Pose, RunningMetrics
 from app.records import RunRecord, RunSummary
 from app.storage import Storage, now_iso

@@ -1,7 +1,8 @@
 """What the 3D scene draws and how: platform, path, obstacles, pending clicks, robot and trails.
 
 `SceneLayers(scene)` draws into a viser `SceneApi` under fixed node names (``/platform``,
-``/path``, ``/obstacles``, ``/margin``, ``/edit``, ``/plan``, ``/robot``, ``/run``, ``/past``);
+``/path``, ``/obstacles``, ``/margin``, ``/edit``, ``/plan``, ``/robot``, ``/run``, ``/past``,
+``/experiment``);
 re-adding a name replaces its node. It is drawn to stay cheap under software WebGL: polylines
 as flat band meshes, the trail as point clouds, no shadows, no floor quad. Positions come in mm
 and are converted to the scene's metres only through `geometry.to_scene`.
@@ -32,7 +33,9 @@ PATH_COLOR = (90, 150, 240)
 OBSTACLE_COLOR = (150, 120, 95)
 SELECTED_COLOR = (240, 140, 30)
 MARGIN_COLOR = (235, 120, 90)
-TRAIL_COLOR = (220, 40, 60)
+TRAIL_COLOR = (220, 40, 60)  # the robot's estimate (Eq. 31), and every ideal run
+TRUE_TRAIL_COLOR = (0, 150, 160)  # a disturbed run's true path
+EXPERIMENT_TRAIL_COLOR = (150, 215, 220)  # the true paths of a Monte Carlo experiment, faint
 RUN_PATH_COLOR = (120, 120, 130)
 PAST_TRAIL_COLOR = (150, 60, 200)
 TARGET_COLOR = (250, 180, 0)
@@ -46,6 +49,7 @@ LINE_Z_MM = 1.0
 CELL_MM = 50.0
 SECTION_MM = 250.0
 TRAIL_DOT_MM = 3.5
+EXPERIMENT_DOT_MM = 2.0
 
 
 def yaw_wxyz(theta_rad: float) -> tuple[float, float, float, float]:
@@ -308,21 +312,27 @@ class SceneLayers:
         if target is not None:
             target.position = to_scene(xy_mm)
 
-    def draw_trail_chunks(self, chunks: list[tuple[int, np.ndarray]]) -> None:
+    def draw_trail_chunks(
+        self,
+        chunks: list[tuple[int, np.ndarray]],
+        name: str = "/run/trail",
+        color: tuple[int, int, int] = TRAIL_COLOR,
+    ) -> None:
         """Trail chunks as point clouds: under software WebGL a fat line costs per segment on
         every frame, a point cloud next to nothing once drawn; only the newest chunk is
         re-sent, and in place (`handle.points`): re-adding the node makes the client compile
-        and link a new shader program, which costs SwiftShader frames."""
+        and link a new shader program, which costs SwiftShader frames. `name`: the trail's
+        node (``/run/trail`` the estimate, ``/run/true_trail`` a disturbed run's true path)."""
         for index, points in chunks:
-            name = f"/run/trail/{index}"
-            handle = self.scene.get_handle_by_name(name)
+            node = f"{name}/{index}"
+            handle = self.scene.get_handle_by_name(node)
             if isinstance(handle, viser.PointCloudHandle):
                 handle.points = to_scene(points, LINE_Z_MM * 1.5)
                 continue
             self.scene.add_point_cloud(
-                name,
+                node,
                 to_scene(points, LINE_Z_MM * 1.5),
-                colors=TRAIL_COLOR,
+                colors=color,
                 point_size=TRAIL_DOT_MM / geometry.MM_PER_M,
                 point_shape="circle",
             )
@@ -340,11 +350,28 @@ class SceneLayers:
         )
         self.run_layer_drawn = True
 
+    def draw_experiment_trails(self, trails: Sequence[np.ndarray]) -> None:
+        """The true paths of an experiment's runs, (n_i, 2) positions [mm] each (already
+        thinned), faint and under the live trails, as one point cloud."""
+        points = np.concatenate([np.reshape(t, (-1, 2)) for t in trails] or [np.zeros((0, 2))])
+        if not len(points):
+            self.scene.remove_by_name("/experiment")
+            return
+        self.scene.add_point_cloud(
+            "/experiment/trails",
+            to_scene(points, LINE_Z_MM * 1.1),
+            colors=EXPERIMENT_TRAIL_COLOR,
+            point_size=EXPERIMENT_DOT_MM / geometry.MM_PER_M,
+            point_shape="circle",
+        )
+        self.run_layer_drawn = True
+
     def hide_past_trail(self) -> None:
         self.scene.remove_by_name("/past")
 
     def clear_run_layers(self) -> None:
-        """Remove the live run's layer and a past run's trail."""
+        """Remove the live run's layer, a past run's trail and an experiment's trails."""
         self.run_layer_drawn = False
         self.scene.remove_by_name("/run")
         self.scene.remove_by_name("/past")
+        self.scene.remove_by_name("/experiment")

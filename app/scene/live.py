@@ -96,6 +96,7 @@ class LivePlayback:
     record: RunRecord | None = None
     pose: Pose | None = None
     trail: Trail = field(default_factory=Trail)
+    true_trail: Trail = field(default_factory=Trail)  # drawn only for a disturbed run
     cross_track: PlotSeries = field(default_factory=PlotSeries)
     velocity: PlotSeries = field(default_factory=PlotSeries)
     pose_dirty: bool = False
@@ -110,6 +111,7 @@ class LivePlayback:
             self.record = event.record
             self.pose = None
             self.trail = Trail()
+            self.true_trail = Trail()
             self.cross_track = PlotSeries()
             self.velocity = PlotSeries()
             self.restarted = self.status_dirty = self.plots_dirty = True
@@ -120,6 +122,8 @@ class LivePlayback:
             pose = event.pose
             self.pose = pose
             self.trail.extend(pose.trail_xy_mm)
+            if pose.disturbed and pose.true_trail_xy_mm is not None:
+                self.true_trail.extend(pose.true_trail_xy_mm)
             self.cross_track.append(pose.t_s, pose.cross_track_error_mm)
             if pose.linear_velocity_error_mm_s is not None:
                 self.velocity.append(pose.t_s, pose.linear_velocity_error_mm_s)

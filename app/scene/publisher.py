@@ -22,7 +22,7 @@ from app.jobs import ACTIVE_STATUSES, FINAL_STATUSES
 from app.playback import Pose
 from app.records import RunRecord
 from app.runs import RunEvent, RunManager
-from app.scene.layers import SceneLayers
+from app.scene.layers import TRUE_TRAIL_COLOR, SceneLayers
 from app.scene.live import LivePlayback
 
 logger = logging.getLogger(__name__)
@@ -161,7 +161,10 @@ class Publisher:
         if pose is None or record is None:
             return
         with self._layers.server.atomic():
-            self._layers.place_robot(pose.x_mm, pose.y_mm, pose.theta_rad)
+            if pose.disturbed:  # the robot is where it truly is; its estimate is the red trail
+                self._layers.place_robot(pose.true_x_mm, pose.true_y_mm, pose.true_theta_rad)
+            else:
+                self._layers.place_robot(pose.x_mm, pose.y_mm, pose.theta_rad)
             if pose.waypoint_index != self._target_index:
                 self._target_index = pose.waypoint_index
                 waypoints = record.waypoints
@@ -170,6 +173,8 @@ class Publisher:
     def _publish_trail(self) -> None:
         with self._lock:
             chunks = self._playback.trail.take_dirty()
-        if chunks:
+            true_chunks = self._playback.true_trail.take_dirty()
+        if chunks or true_chunks:
             with self._layers.server.atomic():
                 self._layers.draw_trail_chunks(chunks)
+                self._layers.draw_trail_chunks(true_chunks, "/run/true_trail", TRUE_TRAIL_COLOR)

@@ -30,6 +30,7 @@ from app.scene.panels.controls import notify
 from app.scene.panels.gains import GainsPanel
 from app.scene.panels.past_runs import PastRunsPanel
 from app.scene.panels.path import PathPanel
+from app.scene.panels.realism import RealismPanel
 from app.scene.panels.run import RunPanel
 from app.scene.panels.tune import TunePanel
 from app.scene.publisher import Publisher
@@ -38,7 +39,9 @@ from hilare_core.errors import InputError
 
 PANEL_WIDTH_PX = 290
 # The control panel's tabs, in order.
-PANELS: tuple[type[Panel], ...] = (PathPanel, RunPanel, GainsPanel, TunePanel, PastRunsPanel)
+PANELS: tuple[type[Panel], ...] = (
+    PathPanel, RunPanel, RealismPanel, GainsPanel, TunePanel, PastRunsPanel,
+)  # fmt: skip
 
 
 @contextlib.contextmanager

@@ -14,6 +14,7 @@ from app.runs import MAX_SPEED, MIN_SPEED
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.controls import actions, button
 from app.scene.panels.gains import GainsPanel
+from app.scene.panels.realism import run_settings
 
 SPEED_MAX_GUI = 50
 DEFAULT_SPEED = 10
@@ -141,6 +142,7 @@ class RunPanel(Panel):
             realtime=True,
             speed=float(self.speed.value),
             source="gui",
+            **run_settings(self.ctx),
         )
 
     def _on_pause(self, event) -> None:
