@@ -42,6 +42,9 @@ def shown_fields(panel: RealismPanel) -> dict:
 
 def test_the_profile_dropdown_fills_the_sigmas(realism):
     assert realism.profile_choice.options == ("ideal", "experiment", CUSTOM)
+    assert realism.profile_choice.value == "ideal"
+    assert shown_fields(realism) == dict.fromkeys(asdict(PROFILES["ideal"]), 0.0)
+    realism.profile_choice.value = "experiment"
     assert shown_fields(realism) == asdict(PROFILES["experiment"])
     realism.profile_choice.value = "ideal"
     assert shown_fields(realism) == dict.fromkeys(asdict(PROFILES["ideal"]), 0.0)
@@ -73,6 +76,7 @@ def test_a_bad_sigma_shows_its_rule_and_run_submits_nothing(scene, realism):
 
 def test_run_uses_the_profile_and_seed_and_draws_both_trails(scene, realism, wait_until):
     scene.model.replace({"waypoints": SHORT})
+    realism.profile_choice.value = "experiment"
     realism.seed.value = 5
     run = next(p for p in scene.panels if isinstance(p, RunPanel))
     run.speed.value = 50
@@ -93,7 +97,6 @@ def test_run_uses_the_profile_and_seed_and_draws_both_trails(scene, realism, wai
 
 def test_an_ideal_run_draws_only_the_estimate(scene, realism, wait_until):
     scene.model.replace({"waypoints": SHORT})
-    realism.profile_choice.value = "ideal"
     run = next(p for p in scene.panels if isinstance(p, RunPanel))
     run.speed.value = 50
     press(run.run_button)
@@ -104,6 +107,7 @@ def test_an_ideal_run_draws_only_the_estimate(scene, realism, wait_until):
 
 def test_run_times_n_equals_run_monte_carlo_and_draws_the_true_paths(scene, realism, wait_until):
     scene.model.replace({"waypoints": SHORT})
+    realism.profile_choice.value = "experiment"
     realism.seed.value = 4
     realism.runs.value = 6
     press(realism.run_n_button)

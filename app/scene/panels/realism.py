@@ -32,7 +32,7 @@ from hilare_core.robot import RobotSpec
 from hilare_core.simulate import simulate
 
 CUSTOM = "custom"
-DEFAULT_PROFILE = "experiment"
+DEFAULT_PROFILE = "ideal"  # as REST and `hilare simulate`
 DEFAULT_RUNS = 20
 MAX_GUI_RUNS = 200
 # Run × N draws the true paths of at most this many runs, each thinned to this spacing [mm].
