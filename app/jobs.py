@@ -8,7 +8,7 @@ change. Statuses are `JobStatus`: ``queued -> running [<-> paused] -> done | fai
 ``interrupted``. Every method is thread-safe (one re-entrant condition, `self._cond`) and raises
 the `app.errors` exceptions (`NotFound`, `Conflict`, `QueueFull`) or `InputError`.
 
-How to add a job kind (say, experiments):
+How to add a job kind (`app/experiments.py` is a short example):
 
 1. A storage table with at least ``id, created_at, started_at, finished_at, status, source,
    error`` (`app.storage`).

@@ -8,6 +8,7 @@ from typing import Any
 from pydantic import BaseModel, Field
 
 from app.jobs import JobRecord
+from hilare_core.disturbance import DISTURBANCE_FIELDS
 
 
 class RunSummary(JobRecord):
@@ -22,7 +23,7 @@ class RunSummary(JobRecord):
     log_rows: int | None = Field(description="rows (1 ms ticks) of the log; null: no log")
     logs: dict[str, str] | None = Field(description="URLs of the CSV and JSON logs")
     progress: float | None = Field(description="0-1 while queued, running, paused, done")
-    seed: int = Field(description="the run's seed (its disturbance's random numbers)")
+    seed: int = Field(0, description="the run's seed (its disturbance's random numbers)")
 
 
 class RunRecord(RunSummary):
@@ -33,7 +34,8 @@ class RunRecord(RunSummary):
     params: dict[str, float] = Field(description="every controller and robot field")
     velocity_window_s: float
     disturbance: dict[str, float] = Field(
-        description="every field of the run's disturbance profile (all 0: the ideal model)"
+        default_factory=lambda: dict.fromkeys(DISTURBANCE_FIELDS, 0.0),
+        description="every field of the run's disturbance profile (all 0: the ideal model)",
     )
     drawn: dict[str, float] | None = Field(
         None,

@@ -83,6 +83,7 @@ _SUMMARY_COLUMNS = (
     "speed", "preset", "metrics", "error", "log_rows", "seed",
 )  # fmt: skip
 _LOG_WRITERS = {"csv": write_log_csv, "json": write_log_json}
+_ADDED = frozenset({"seed", "disturbance"})  # columns NULL in runs stored before they existed
 
 logger = logging.getLogger(__name__)
 
@@ -340,16 +341,10 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             if row["log_rows"] is not None
             else None
         )
-        # Runs stored before disturbances existed were ideal runs of seed 0.
-        seed = 0 if row.get("seed") is None else row["seed"]
-        disturbance = row.get("disturbance") or asdict(DisturbanceProfile())
+        public = {**row, "url": url, "logs": logs, "progress": progress}
+        # Runs stored before disturbances existed were ideal runs of seed 0 (the defaults).
         return {
-            **row,
-            "url": url,
-            "logs": logs,
-            "progress": progress,
-            "seed": seed,
-            "disturbance": disturbance,
+            key: value for key, value in public.items() if value is not None or key not in _ADDED
         }
 
     # The player ----------------------------------------------------------------------------

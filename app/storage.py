@@ -124,7 +124,8 @@ def _decode(row: sqlite3.Row) -> dict:
 
 
 class Storage:
-    """Run and tuning-job records plus run logs under one data dir; safe to share by threads."""
+    """Run, tuning-job and experiment records plus run logs under one data dir; safe to share
+    by threads."""
 
     def __init__(self, data_dir: str | Path) -> None:
         self.data_dir = Path(data_dir)
