@@ -109,7 +109,7 @@ def test_run_times_n_equals_run_monte_carlo_and_draws_the_true_paths(scene, real
     scene.model.replace({"waypoints": SHORT})
     realism.profile_choice.value = "experiment"
     realism.seed.value = 4
-    realism.runs.value = 6
+    realism.n_runs.value = 6
     press(realism.run_n_button)
     records, total = scene.experiments.list()
     assert total == 1 and records[0].source == "gui" and records[0].runs == 6
@@ -125,3 +125,6 @@ def test_run_times_n_equals_run_monte_carlo_and_draws_the_true_paths(scene, real
     assert cloud is not None and color(cloud) == EXPERIMENT_TRAIL_COLOR
     # Six paths of ~400 mm, thinned to a point every 4 mm or more.
     assert 6 * 50 < len(cloud.points) < 6 * 200
+    # Another path clears them: they were the runs of the old one.
+    scene.model.replace({"waypoints": [[100.0, 100.0], [300.0, 100.0]]})
+    assert scene.server.scene.get_handle_by_name("/experiment/trails") is None

@@ -103,7 +103,7 @@ class RealismPanel(Panel):
             }
         self.check = gui.add_markdown("")
         self.legend = gui.add_markdown(LEGEND)
-        self.runs = gui.add_number("N runs", DEFAULT_RUNS, min=1, max=MAX_GUI_RUNS, step=1)
+        self.n_runs = gui.add_number("N runs", DEFAULT_RUNS, min=1, max=MAX_GUI_RUNS, step=1)
         self.run_n_button = button(gui, "Run × N", self._on_run_n, icon=viser.Icon.CHART_DOTS)
         self.progress = gui.add_progress_bar(0.0, visible=False)
         self.summary = gui.add_markdown("")
@@ -186,7 +186,7 @@ class RealismPanel(Panel):
         experiments = self.ctx.experiments
         if experiments is None:
             raise InputError("runs", "this scene has no experiment manager")
-        runs = self.runs.value
+        runs = self.n_runs.value
         require(float(runs).is_integer(), "runs", f"must be an integer, got {runs!r}")
         state = self.ctx.model.snapshot()
         record = experiments.submit(
