@@ -63,6 +63,13 @@ class Pose:
     true_trail_xy_mm: np.ndarray | None = None
     disturbed: bool = False
 
+    def robot_pose(self) -> tuple[float, float, float]:
+        """Where the robot is drawn: its true pose in a disturbed run, else the estimate."""
+        x, y, theta = self.true_x_mm, self.true_y_mm, self.true_theta_rad
+        if self.disturbed and x is not None and y is not None and theta is not None:
+            return x, y, theta
+        return self.x_mm, self.y_mm, self.theta_rad
+
     def as_dict(self) -> dict:
         """JSON-ready: the trails as lists of [x, y]."""
         true_trail = None if self.true_trail_xy_mm is None else self.true_trail_xy_mm.tolist()
@@ -101,7 +108,7 @@ def camera_noise_mm(result: SimulationResult, n_frames: int) -> np.ndarray:
     return sigma * noise
 
 
-def _u64(state: int) -> np.uint64:
+def _u64(state: int | np.integer) -> np.uint64:
     """A generator state as numba returns it to Python (an int, maybe negative) back to the
     uint64 it is."""
     return np.uint64(int(state) & 0xFFFF_FFFF_FFFF_FFFF)

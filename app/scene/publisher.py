@@ -161,10 +161,7 @@ class Publisher:
         if pose is None or record is None:
             return
         with self._layers.server.atomic():
-            if pose.disturbed:  # the robot is where it truly is; its estimate is the red trail
-                self._layers.place_robot(pose.true_x_mm, pose.true_y_mm, pose.true_theta_rad)
-            else:
-                self._layers.place_robot(pose.x_mm, pose.y_mm, pose.theta_rad)
+            self._layers.place_robot(*pose.robot_pose())  # a disturbed run's true pose
             if pose.waypoint_index != self._target_index:
                 self._target_index = pose.waypoint_index
                 waypoints = record.waypoints

@@ -10,6 +10,7 @@ overhead camera sees.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from dataclasses import asdict
 
 import numpy as np
@@ -111,7 +112,7 @@ class RealismPanel(Panel):
         self._shown: ExperimentRecord | None = None  # newest record, for tick()
         self._dirty = False
         self.drawn_trails = 0  # true paths drawn by the last Run × N
-        self._unsubscribe = None
+        self._unsubscribe: Callable[[], None] | None = None
         self.profile_choice.on_update(lambda _: self._on_profile())
         for handle in self.fields.values():
             handle.on_update(lambda _: self._on_field())
@@ -138,7 +139,7 @@ class RealismPanel(Panel):
             self._filling = True
             try:
                 for field, value in asdict(PROFILES[name]).items():
-                    self.fields[field].value = value
+                    self.fields[field].value = value  # type: ignore[misc]  # viser's stubs
             finally:
                 self._filling = False
         self._validate()
@@ -156,7 +157,7 @@ class RealismPanel(Panel):
             with self._lock:
                 self._filling = True
                 try:
-                    self.profile_choice.value = named
+                    self.profile_choice.value = named  # type: ignore[misc]  # viser's stubs
                 finally:
                     self._filling = False
 
@@ -222,7 +223,7 @@ class RealismPanel(Panel):
         robot, params = apply_assignments(record.params, RobotSpec(), ControllerParams())
         profile = DisturbanceProfile(**record.disturbance)
         trails = []
-        for seed in record.result["seeds"][:MAX_DRAWN_TRAILS]:
+        for seed in (record.result or {}).get("seeds", [])[:MAX_DRAWN_TRAILS]:
             result = simulate(
                 np.array(record.waypoints),
                 start_pose=record.start_pose,
@@ -250,6 +251,6 @@ class RealismPanel(Panel):
             return
         finished = record.status in FINAL_STATUSES
         self.progress.visible = not finished
-        self.progress.value = 100.0 * record.progress
+        self.progress.value = 100.0 * record.progress  # type: ignore[misc]  # viser's stubs
         self.run_n_button.disabled = not finished
         self.summary.content = summary_text(record)
