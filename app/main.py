@@ -16,6 +16,7 @@ from app.runs import RunManager
 from app.scene import relay
 from app.scene.model import SceneModel
 from app.scene.viser_scene import ViserScene
+from app.security import install_security
 from app.settings import Settings
 from app.storage import Storage
 from app.tuning_jobs import TuneManager
@@ -69,6 +70,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app = FastAPI(title="Hilare", version=__version__, description=DESCRIPTION, lifespan=lifespan)
     app.state.settings = settings
     install_error_handlers(app)
+    install_security(app, settings)
     for module in (health, presets, runs, plan, tune, scene, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"

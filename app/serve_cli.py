@@ -4,6 +4,10 @@ Options override the environment (``HILARE_HOST``, ``HILARE_PORT``, ``HILARE_DAT
 which overrides the defaults (127.0.0.1, 8000, ./hilare-data). The port is bound before the
 app starts, so a busy port fails at once (exit 2, one line). Ctrl-C or SIGTERM stops the server
 cleanly: requests finish, runs left are marked interrupted, worker threads are joined.
+
+Listening on anything but loopback needs a token (``--token`` / ``HILARE_TOKEN``; exit 2
+without one); with a token the server prints a login URL that sets a session cookie in the
+browser, and scripts send ``Authorization: Bearer <token>`` (README, "Running it on a network").
 """
 
 from __future__ import annotations
@@ -14,9 +18,11 @@ import os
 import signal
 import socket
 from pathlib import Path
+from urllib.parse import quote
 
 from pydantic import ValidationError
 
+from app.security import is_loopback
 from app.settings import Settings
 from hilare_core.errors import InputError
 
@@ -28,20 +34,52 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--data-dir", metavar="DIR", help="runs database and logs (default ./hilare-data)"
     )
+    parser.add_argument("--token", help="required of every request (needed to listen off loopback)")
+    parser.add_argument(
+        "--allowed-origin",
+        action="append",
+        metavar="ORIGIN",
+        help="another origin (scheme://host:port) whose pages may use the API (repeatable)",
+    )
+    parser.add_argument(
+        "--allowed-host",
+        action="append",
+        metavar="NAME",
+        help="another name of this machine browsers may use in the URL (repeatable)",
+    )
     parser.set_defaults(handler=run)
 
 
 def load_settings(args: argparse.Namespace) -> Settings:
     """Settings from the options given, then the environment; bad values raise InputError."""
-    options = {"host": args.host, "port": args.port, "data_dir": args.data_dir}
+    options = {
+        "host": args.host,
+        "port": args.port,
+        "data_dir": args.data_dir,
+        "token": args.token,
+        "allowed_origins": args.allowed_origin,
+        "allowed_hosts": args.allowed_host,
+    }
     given = {name: value for name, value in options.items() if value is not None}
     try:
         return Settings(**given)
     except ValidationError as exc:
         error = exc.errors()[0]
         name = str(error["loc"][0]) if error["loc"] else "settings"
-        where = f"--{name.replace('_', '-')}" if name in given else f"HILARE_{name.upper()}"
+        option = {"allowed_origins": "allowed-origin", "allowed_hosts": "allowed-host"}.get(name)
+        option = option or name.replace("_", "-")
+        where = f"--{option}" if name in given else f"HILARE_{name.upper()}"
         raise InputError(where, error["msg"]) from None
+
+
+def check_access(settings: Settings) -> None:
+    """InputError when the server would listen off loopback without a token."""
+    if not is_loopback(settings.host) and not settings.token:
+        raise InputError(
+            "--token",
+            f"required to listen on {settings.host}, which other machines can reach "
+            "(or set HILARE_TOKEN, or listen on 127.0.0.1)",
+        )
 
 
 def check_data_dir(path: Path) -> None:
@@ -90,6 +128,7 @@ def run(args: argparse.Namespace) -> int:
     from app.main import create_app
 
     settings = load_settings(args)
+    check_access(settings)
     check_data_dir(settings.data_dir)
     sock = bind(settings.host, settings.port)
     server = uvicorn.Server(
@@ -100,7 +139,15 @@ def run(args: argparse.Namespace) -> int:
     # fails to start, uvicorn logs why and exits with status 3.)
     previous = signal.signal(signal.SIGTERM, _interrupt)
     url = url_of(settings.host, settings.port)
+    if not is_loopback(settings.host):
+        print(
+            f"warning: listening on {settings.host}: reachable from other machines; "
+            "anyone with the token can drive it",
+            flush=True,
+        )
     print(f"Hilare is running at {url} (API docs at {url}docs; Ctrl-C to stop)", flush=True)
+    if settings.token:
+        print(f"Log in from a browser at {url}login?token={quote(settings.token)}", flush=True)
     try:
         server.run(sockets=[sock])
     except KeyboardInterrupt:

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
-from pydantic import Field
-from pydantic_settings import BaseSettings, SettingsConfigDict
+from pydantic import Field, field_validator
+from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
 
@@ -26,6 +27,15 @@ class Settings(BaseSettings):
         static_dir: the landing page and its assets.
         viser_port: the browser scene's viser server, on 127.0.0.1 only (0: any free port);
             browsers reach it through the app's own port.
+        token: when set, every request and the websocket need it (``Authorization: Bearer``
+            or the cookie set by ``/login?token=...``); required off loopback.
+        allowed_origins: origins besides the page's own that may change state or open the
+            websocket (comma-separated in ``HILARE_ALLOWED_ORIGINS``).
+        allowed_hosts: Host header names besides the loopback names and `host` (e.g. the
+            machine's DNS name on a network; comma-separated in ``HILARE_ALLOWED_HOSTS``).
+        max_body_bytes: largest request body accepted, checked before parsing; more get 413.
+        max_websockets: scene websockets open at once; more are closed at once (1008).
+        max_log_bytes: disk quota of the run logs; a run whose log would pass it gets 507.
     """
 
     model_config = SettingsConfigDict(env_prefix="HILARE_")
@@ -41,3 +51,17 @@ class Settings(BaseSettings):
     max_tune_evaluations: int = Field(100_000, ge=1)
     static_dir: Path = STATIC_DIR
     viser_port: int = Field(0, ge=0, le=65535)
+    token: str | None = Field(None, min_length=1)
+    allowed_origins: Annotated[list[str], NoDecode] = []
+    allowed_hosts: Annotated[list[str], NoDecode] = []
+    max_body_bytes: int = Field(4 * 1024 * 1024, ge=1024)
+    max_websockets: int = Field(16, ge=1, le=1000)
+    max_log_bytes: int = Field(4 * 1024**3, ge=1)
+
+    @field_validator("allowed_origins", "allowed_hosts", mode="before")
+    @classmethod
+    def _split_commas(cls, value):
+        """``"a, b"`` (from the environment) -> ``["a", "b"]``."""
+        if isinstance(value, str):
+            return [item.strip() for item in value.split(",") if item.strip()]
+        return value

@@ -4,8 +4,10 @@ viser listens on 127.0.0.1 only, on a port of its own; browsers never reach it d
 client page (viser's single-file build) opens its websocket at the page's own URL, so the relay
 is the websocket route `/`: it opens a connection to viser with the client's `viser-v<version>`
 subprotocol, accepts the browser with the subprotocol viser chose, and copies messages both
-ways until either side closes. Access checks (a token, the Origin header) belong here, in
-`relay_websocket`, before the browser is accepted.
+ways until either side closes. The Host, token and Origin checks of `app.security` run before
+the route; the relay itself caps how many websockets are open at once (`max_websockets`; more
+are closed with 1008) and forwards only the browser messages the page needs
+(`CLIENT_MESSAGE_TYPES`), never viser's share-URL requests, which would open a public tunnel.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import functools
 import gzip
 from pathlib import Path
 
+import msgspec
 import viser
 import websockets
 from fastapi import APIRouter, Request, Response, WebSocket
@@ -26,7 +29,57 @@ CLIENT_PAGE = Path(viser.__file__).resolve().parent / "client" / "build" / "inde
 SUBPROTOCOL_PREFIX = "viser-v"
 MAX_MESSAGE_BYTES = 50 * 1024 * 1024  # viser's own limit
 
+# The client -> server messages viser 1.1.1 handles (`register_handler` calls in viser's
+# _gui_api.py, _scene_api.py and _viser.py), less ShareUrlRequest / ShareUrlDisconnect and the
+# answers to server requests this app never makes (renders, local storage).
+CLIENT_MESSAGE_TYPES = frozenset(
+    {
+        "ViewerCameraMessage",
+        "ScenePointerMessage",
+        "SceneNodeClickMessage",
+        "SceneNodeDragMessage",
+        "TransformControlsUpdateMessage",
+        "TransformControlsDragStartMessage",
+        "TransformControlsDragEndMessage",
+        "GuiUpdateMessage",
+        "GuiButtonHoldMessage",
+        "GuiFormSubmitMessage",
+        "GuiFormDirtyMessage",
+        "FileTransferStartUpload",
+        "FileTransferPart",
+        "CommandTriggerMessage",
+    }
+)
+POLICY_VIOLATION = 1008
+
 router = APIRouter(include_in_schema=False)
+
+
+class _Tagged(msgspec.Struct):
+    """The one field of a viser message the relay reads (msgpack, other fields skipped)."""
+
+    type: str
+
+
+def message_type(data: bytes) -> str | None:
+    """The `type` of a viser message, or None if `data` is not one."""
+    try:
+        return msgspec.msgpack.decode(data, type=_Tagged).type
+    except msgspec.DecodeError:
+        return None
+
+
+class _Slots:
+    """How many relay websockets are open, out of how many allowed."""
+
+    def __init__(self, limit: int) -> None:
+        self.limit, self.used = limit, 0
+
+
+def _slots(app) -> _Slots:
+    if not hasattr(app.state, "relay_slots"):
+        app.state.relay_slots = _Slots(app.state.settings.max_websockets)
+    return app.state.relay_slots
 
 
 @functools.cache
@@ -50,6 +103,18 @@ def client_page(request: Request) -> Response:
 @router.websocket("/")
 async def relay_websocket(websocket: WebSocket) -> None:
     """Relay a browser's viser websocket to the viser server of this app."""
+    slots = _slots(websocket.app)
+    if slots.used >= slots.limit:
+        await websocket.close(POLICY_VIOLATION, f"more than {slots.limit} scene connections")
+        return
+    slots.used += 1
+    try:
+        await _relay(websocket)
+    finally:
+        slots.used -= 1
+
+
+async def _relay(websocket: WebSocket) -> None:
     requested = websocket.scope.get("subprotocols", [])
     offered = [p for p in requested if p.startswith(SUBPROTOCOL_PREFIX)]
     port = websocket.app.state.scene.port
@@ -83,7 +148,8 @@ async def _browser_to_viser(websocket: WebSocket, upstream) -> None:
             if message["type"] == "websocket.disconnect":
                 return
             data = message.get("bytes")
-            await upstream.send(data if data is not None else message.get("text", ""))
+            if data is not None and message_type(data) in CLIENT_MESSAGE_TYPES:
+                await upstream.send(data)
 
 
 async def _viser_to_browser(upstream, websocket: WebSocket) -> None:

@@ -40,6 +40,12 @@ def _submit(client: TestClient, path: str = "/api/runs", **body) -> dict:
     return response.json()
 
 
+@pytest.fixture(autouse=True)
+def _testclient_host(monkeypatch):
+    """TestClient sends ``Host: testserver``: a name the server accepts only when told."""
+    monkeypatch.setenv("HILARE_ALLOWED_HOSTS", "testserver")
+
+
 @pytest.fixture
 def settings(tmp_path: Path) -> Settings:
     return Settings(data_dir=tmp_path / "data")
