@@ -26,6 +26,10 @@ class QueueFull(Exception):
     """The queue holds as many waiting items as it may (429)."""
 
 
+class InsufficientStorage(Exception):
+    """Storing the result would pass a disk limit of this server (507)."""
+
+
 class ErrorDetail(BaseModel):
     """The body of every error answer."""
 
@@ -39,8 +43,18 @@ ERROR_RESPONSES = {
         (409, "The action does not fit the status"),
         (422, "Bad input; `detail` is `field: rule`"),
         (429, "The queue is full"),
+        (507, "The logs' disk quota would be passed"),
     )
 }
+
+
+MAX_DETAIL_CHARS = 500  # an error never echoes more of the input than this
+MAX_NAME_CHARS = 60
+
+
+def excerpt(text: str, limit: int) -> str:
+    """`text`, or its first `limit` characters and how many more there were."""
+    return text if len(text) <= limit else f"{text[:limit]}… ({len(text) - limit} more chars)"
 
 
 def _field_name(loc: tuple) -> str:
@@ -48,6 +62,7 @@ def _field_name(loc: tuple) -> str:
     parts = list(loc[1:]) if len(loc) > 1 and loc[0] in ("body", "query", "path") else list(loc)
     name = ""
     for part in parts:
+        part = part if isinstance(part, int) else excerpt(str(part), MAX_NAME_CHARS)
         name += f"[{part}]" if isinstance(part, int) else (f".{part}" if name else str(part))
     return name or str(loc[0] if loc else "body")
 
@@ -63,7 +78,7 @@ def validation_detail(errors: list[dict]) -> str:
 
 
 def _json_error(status: int, detail: str) -> JSONResponse:
-    return JSONResponse({"detail": detail}, status_code=status)
+    return JSONResponse({"detail": excerpt(detail, MAX_DETAIL_CHARS)}, status_code=status)
 
 
 def install_error_handlers(app: FastAPI) -> None:
@@ -88,3 +103,7 @@ def install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(QueueFull)
     async def _queue_full(_: Request, exc: QueueFull) -> JSONResponse:
         return _json_error(429, str(exc))
+
+    @app.exception_handler(InsufficientStorage)
+    async def _insufficient_storage(_: Request, exc: InsufficientStorage) -> JSONResponse:
+        return _json_error(507, str(exc))

@@ -12,6 +12,8 @@ from fastapi.staticfiles import StaticFiles
 
 from app.api import health, plan, presets, runs, scene, tune
 from app.errors import install_error_handlers
+from app.limits import LogLimits
+from app.openapi import install_openapi
 from app.runs import RunManager
 from app.scene import relay
 from app.scene.model import SceneModel
@@ -41,6 +43,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             queue_size=settings.queue_size,
             publish_hz=settings.publish_hz,
             max_run_duration_s=settings.max_run_duration_s,
+            log_limits=LogLimits(storage.logs_dir, settings.max_run_rows, settings.max_log_bytes),
         )
         tuner = TuneManager(
             storage,
@@ -71,6 +74,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     install_error_handlers(app)
     install_security(app, settings)
+    install_openapi(app)
     for module in (health, presets, runs, plan, tune, scene, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"

@@ -53,6 +53,7 @@ import numpy as np
 
 from app.errors import Conflict, NotFound, QueueFull
 from app.events import EventQueue
+from app.limits import LogLimits
 from app.storage import Storage, now_iso
 from hilare_core.cli.common import apply_assignments
 from hilare_core.controller import ControllerParams
@@ -260,8 +261,10 @@ class RunManager:
         queue_size: int = 64,
         publish_hz: float = 60.0,
         max_run_duration_s: float = 900.0,
+        log_limits: LogLimits | None = None,
     ) -> None:
         self._storage = storage
+        self._log_limits = log_limits
         self._n_workers = workers
         self._queue_size = queue_size
         self._frame_s = 1.0 / publish_hz
@@ -342,6 +345,8 @@ class RunManager:
         points, pose = resolve_path(waypoints, preset, start_pose)
         robot, ctrl = apply_assignments(dict(params or {}), RobotSpec(), ControllerParams())
         check_duration(points, pose, ctrl.v_r_mm_s, self._max_run_duration_s)
+        if self._log_limits is not None:
+            self._log_limits.check(timeout_s(points, pose, ctrl.v_r_mm_s), robot.dt_s)
         run = _Run(
             id=str(uuid.uuid4()),
             status="queued",

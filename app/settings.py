@@ -35,6 +35,7 @@ class Settings(BaseSettings):
             machine's DNS name on a network; comma-separated in ``HILARE_ALLOWED_HOSTS``).
         max_body_bytes: largest request body accepted, checked before parsing; more get 413.
         max_websockets: scene websockets open at once; more are closed at once (1008).
+        max_run_rows: most log rows (ticks) one run may have: its timeout / dt_s + 1.
         max_log_bytes: disk quota of the run logs; a run whose log would pass it gets 507.
     """
 
@@ -56,6 +57,7 @@ class Settings(BaseSettings):
     allowed_hosts: Annotated[list[str], NoDecode] = []
     max_body_bytes: int = Field(4 * 1024 * 1024, ge=1024)
     max_websockets: int = Field(16, ge=1, le=1000)
+    max_run_rows: int = Field(1_000_000, ge=1)
     max_log_bytes: int = Field(4 * 1024**3, ge=1)
 
     @field_validator("allowed_origins", "allowed_hosts", mode="before")

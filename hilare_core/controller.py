@@ -8,7 +8,24 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numba import njit
 
-from hilare_core.errors import require, require_finite
+from hilare_core.errors import require, require_finite, require_within
+
+# Physically meaningful ranges (README, "Parameters"): gains up to 20 x Table 2's search range
+# (0-5), beyond which every command saturates at a 1 mm error; speeds up to 10 m/s and turn
+# rates up to 100 rad/s, far past any stepper-driven lab robot (the e-puck: 130 mm/s); d_T up
+# to 10 m, a platform's size.
+CONTROLLER_RANGES: dict[str, tuple[float, float]] = {
+    "k1": (0.0, 100.0),
+    "k2": (0.0, 100.0),
+    "k3": (0.0, 100.0),
+    "v_r_mm_s": (0.0, 10_000.0),
+    "omega_r_rad_s": (-100.0, 100.0),
+    "v_min_mm_s": (-10_000.0, 10_000.0),
+    "v_max_mm_s": (-10_000.0, 10_000.0),
+    "omega_min_rad_s": (0.0, 100.0),
+    "omega_max_rad_s": (0.0, 100.0),
+    "d_t_mm": (0.0, 10_000.0),
+}
 
 
 @dataclass(frozen=True)
@@ -55,6 +72,7 @@ class ControllerParams:
             "omega_min_rad_s",
             f"must be <= omega_max_rad_s ({self.omega_max_rad_s}), got {self.omega_min_rad_s}",
         )
+        require_within(CONTROLLER_RANGES, self)
 
     def as_array(self) -> np.ndarray:
         """The fields in declaration order, as the kernel takes them."""

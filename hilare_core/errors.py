@@ -27,3 +27,10 @@ def require(condition: bool, field: str, rule: str) -> None:
     """Raise ``InputError(field, rule)`` unless ``condition`` holds."""
     if not condition:
         raise InputError(field, rule)
+
+
+def require_within(ranges: dict[str, tuple[float, float]], values: object) -> None:
+    """Raise unless each attribute of `values` named in `ranges` lies in its [low, high]."""
+    for name, (low, high) in ranges.items():
+        value = getattr(values, name)
+        require(low <= value <= high, name, f"must be between {low:g} and {high:g}, got {value:g}")

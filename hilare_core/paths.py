@@ -19,7 +19,8 @@ MAX_COORDINATE_MM = 100_000.0
 def validate_waypoints(waypoints, field: str = "waypoints", min_points: int = 2) -> np.ndarray:
     """The waypoints as a C-contiguous (n, 2) float array [mm], or InputError naming the rule.
 
-    `min_points` is 2 for a path to run; an editor's unfinished path may have fewer.
+    `min_points` is 2 for a path to run (it must then have a length > 0); an editor's
+    unfinished path may have fewer points.
     """
     try:
         points = np.array(waypoints, dtype=np.float64)
@@ -49,6 +50,11 @@ def validate_waypoints(waypoints, field: str = "waypoints", min_points: int = 2)
             f"{field}[{i}][{j}]",
             f"must be within ±{MAX_COORDINATE_MM:g} mm, got {points[i, j]:g}",
         )
+    require(
+        min_points < 2 or bool(np.any(points != points[0])),
+        field,
+        "has zero length: all points are the same, so there is no path to follow",
+    )
     return np.ascontiguousarray(points)
 
 

@@ -6,7 +6,17 @@ from dataclasses import asdict, dataclass
 
 from numba import njit
 
-from hilare_core.errors import require, require_finite
+from hilare_core.errors import require, require_finite, require_within
+
+# Physically meaningful ranges (README, "Parameters"): from a 1 mm toy to a 10 m vehicle; a
+# tick of 10 µs to 1 s (finer ticks multiply a run's log rows, coarser ones lose the steps).
+ROBOT_RANGES: dict[str, tuple[float, float]] = {
+    "track_width_mm": (1.0, 10_000.0),
+    "wheel_diameter_mm": (1.0, 10_000.0),
+    "step_size_mm": (1e-4, 100.0),
+    "dt_s": (1e-5, 1.0),
+    "control_period_s": (1e-5, 10.0),
+}
 
 
 @dataclass(frozen=True)
@@ -34,6 +44,7 @@ class RobotSpec:
             number = require_finite(name, value)
             require(number > 0, name, f"must be > 0, got {value!r}")
             object.__setattr__(self, name, number)
+        require_within(ROBOT_RANGES, self)
         require(
             self.dt_s <= self.control_period_s,
             "dt_s",

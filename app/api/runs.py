@@ -10,6 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from app.api import run_manager
 from app.errors import ERROR_RESPONSES
+from app.limits import MAX_OFFSET
 from app.runs import MAX_SPEED, MIN_SPEED, RunManager
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
 
@@ -113,7 +114,7 @@ _CONTROL_RESPONSES = {404: ERROR_RESPONSES[404], 409: ERROR_RESPONSES[409]}
     "",
     status_code=201,
     response_model=RunCreated,
-    responses={422: ERROR_RESPONSES[422], 409: ERROR_RESPONSES[409], 429: ERROR_RESPONSES[429]},
+    responses={code: ERROR_RESPONSES[code] for code in (409, 422, 429, 507)},
     summary="Submit a run",
 )
 def submit_run(request: RunRequest, response: Response, runs: RunManager = Manager) -> dict:
@@ -135,7 +136,7 @@ def submit_run(request: RunRequest, response: Response, runs: RunManager = Manag
 @router.get("", response_model=RunList, summary="List runs, newest first")
 def list_runs(
     limit: int = Query(50, ge=1, le=500),
-    offset: int = Query(0, ge=0),
+    offset: int = Query(0, ge=0, le=MAX_OFFSET),
     runs: RunManager = Manager,
 ) -> dict:
     """A page of run summaries (no inputs) and the total number of runs."""

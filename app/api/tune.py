@@ -9,6 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from app.api import tune_manager
 from app.errors import ERROR_RESPONSES
+from app.limits import MAX_OFFSET
 from app.tuning_jobs import TUNING_DEFAULTS, TuneManager
 
 router = APIRouter(prefix="/api/tune", tags=["tune"])
@@ -110,7 +111,7 @@ def submit_tuning(request: TuneRequest, response: Response, tuner: TuneManager =
 @router.get("", response_model=TuneList, summary="List tuning jobs, newest first")
 def list_tunings(
     limit: int = Query(20, ge=1, le=200),
-    offset: int = Query(0, ge=0),
+    offset: int = Query(0, ge=0, le=MAX_OFFSET),
     tuner: TuneManager = Manager,
 ) -> dict:
     jobs, total = tuner.list(limit, offset)

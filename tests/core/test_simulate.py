@@ -139,7 +139,9 @@ def test_bad_input_names_the_field(kwargs, field):
 # --- properties over random parameters and paths ---------------------------------------------
 
 coordinate = st.floats(0, 600)
-paths = st.lists(st.tuples(coordinate, coordinate), min_size=2, max_size=6)
+paths = st.lists(st.tuples(coordinate, coordinate), min_size=2, max_size=6).filter(
+    lambda points: len(set(points)) > 1  # a zero-length path is refused
+)
 param_sets = st.builds(
     ControllerParams,
     k1=st.floats(0, 5),
