@@ -3,7 +3,9 @@
 FastAPI documents its 422 as an array of validation errors; `app.errors` answers one line, so
 the 422s point at `ErrorDetail` instead. The answers of `app.security` (400 Host, 401 token,
 403 Origin, 413 body size) and the 400 of a body that cannot be decoded (not UTF-8, nested too
-deep) are added to every operation they can come from.
+deep) are added to every operation they can come from. Pairs and triples of numbers (pydantic's
+`prefixItems` of identical items) are written with `items` and a fixed length: the same
+constraint, read by more tools.
 """
 
 from __future__ import annotations
@@ -28,12 +30,28 @@ def _error(description: str) -> dict:
     return {"description": description, "content": {"application/json": {"schema": _REF}}}
 
 
+def _plain_tuples(node) -> None:
+    """Rewrite ``prefixItems: [S, S, ...]`` (n equal items, no `items`) as ``items: S``."""
+    if isinstance(node, dict):
+        prefix = node.get("prefixItems")
+        if prefix and "items" not in node and all(item == prefix[0] for item in prefix):
+            del node["prefixItems"]
+            node["items"] = prefix[0]
+            node["minItems"] = node["maxItems"] = len(prefix)
+        for value in node.values():
+            _plain_tuples(value)
+    elif isinstance(node, list):
+        for value in node:
+            _plain_tuples(value)
+
+
 def truthful(schema: dict) -> dict:
     """`schema` with the error answers above and one-line 422s (changed in place)."""
     schemas = schema.setdefault("components", {}).setdefault("schemas", {})
     schemas.pop("HTTPValidationError", None)
     schemas.pop("ValidationError", None)
     schemas["ErrorDetail"] = ErrorDetail.model_json_schema()
+    _plain_tuples(schema)
     for path in schema.get("paths", {}).values():
         for method in _METHODS:
             operation = path.get(method)
