@@ -55,7 +55,7 @@ class Settings(BaseSettings):
     token: str | None = Field(None, min_length=1)
     allowed_origins: Annotated[list[str], NoDecode] = []
     allowed_hosts: Annotated[list[str], NoDecode] = []
-    max_body_bytes: int = Field(4 * 1024 * 1024, ge=1024)
+    max_body_bytes: int = Field(1024 * 1024, ge=1024)
     max_websockets: int = Field(16, ge=1, le=1000)
     max_run_rows: int = Field(1_000_000, ge=1)
     max_log_bytes: int = Field(4 * 1024**3, ge=1)

@@ -3,6 +3,7 @@ ranges, zero-length paths, rows per run and the logs' disk quota."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import pytest
@@ -12,6 +13,7 @@ from app.limits import MAX_OFFSET, estimated_log_bytes
 from app.main import create_app
 from app.settings import Settings
 from hilare_core.controller import ControllerParams
+from hilare_core.paths import MAX_WAYPOINTS
 from hilare_core.presets import get_preset
 from hilare_core.robot import RobotSpec
 from hilare_core.simulate import timeout_s
@@ -32,13 +34,13 @@ def _log_bytes(data_dir) -> int:
 # Body size -----------------------------------------------------------------------------------
 
 
-def test_a_body_over_the_default_4_mib_is_413_with_a_json_detail(client):
-    body = b'{"waypoints": [' + b"[1, 2], " * (4 * MIB // 8) + b"[3, 4]]}"
+def test_a_body_over_the_default_1_mib_is_413_with_a_json_detail(client):
+    body = b'{"waypoints": [' + b"[1, 2], " * (MIB // 8) + b"[3, 4]]}"
     answer = client.post("/api/runs", content=body, headers={"Content-Type": "application/json"})
     assert answer.status_code == 413
     assert answer.headers["content-type"] == "application/json"
     assert answer.json()["detail"] == (
-        f"body: longer than this server's limit of {4 * MIB} bytes (HILARE_MAX_BODY_BYTES)"
+        f"body: longer than this server's limit of {MIB} bytes (HILARE_MAX_BODY_BYTES)"
     )
     assert client.put("/api/scene", content=body).status_code == 413
     assert _total_runs(client) == 0
@@ -58,9 +60,10 @@ def test_a_streamed_body_without_length_is_cut_off_at_the_limit(tmp_path):
         assert _total_runs(client) == 0
 
 
-def test_a_body_under_the_limit_is_parsed_as_before(client):
-    body = {"waypoints": [[float(i), 0.0] for i in range(2000)]}
-    assert client.post("/api/runs", json=body).status_code == 201
+def test_the_largest_path_at_full_precision_is_under_the_limit(client):
+    body = {"waypoints": [[-99999.123456789 + i, 99999.123456789] for i in range(MAX_WAYPOINTS)]}
+    assert len(json.dumps(body)) < MIB
+    assert client.put("/api/scene", json=body).status_code == 200
 
 
 # Error excerpts ------------------------------------------------------------------------------
