@@ -192,7 +192,14 @@ def test_the_relay_never_forwards_a_share_url_request(client):
         if isinstance(message, _messages.ViewerCameraMessage) and message.position[0] == 7.5:
             camera_seen.set()
 
-    for message_cls in (_messages.ShareUrlRequest, _messages.ViewerCameraMessage):
+    # viser's own share handlers are replaced first: if the relay ever let the request through,
+    # the test must fail without opening a public tunnel
+    for message_cls in (_messages.ShareUrlRequest, _messages.ShareUrlDisconnect):
+        websock.unregister_handler(message_cls)
+    for message_cls in (
+        *(_messages.ShareUrlRequest, _messages.ShareUrlDisconnect),
+        _messages.ViewerCameraMessage,
+    ):
         websock.register_handler(message_cls, record)
     with client.websocket_connect("/", subprotocols=[PROTOCOL]) as socket:
         socket.send_bytes(msgspec.msgpack.encode({"type": "ShareUrlRequest"}))
@@ -202,8 +209,7 @@ def test_the_relay_never_forwards_a_share_url_request(client):
         # messages of one connection are handled in order: once the camera message is seen,
         # the share request before it would have been
         assert camera_seen.wait(30), received
-    assert "ShareUrlRequest" not in received
-    assert client.app.state.scene.server._share_tunnel is None
+    assert "ShareUrlRequest" not in received and "ShareUrlDisconnect" not in received
 
 
 def test_the_relay_caps_open_connections_and_frees_a_slot_on_close(tmp_path):
@@ -235,7 +241,7 @@ def test_serve_refuses_to_listen_off_loopback_without_a_token(tmp_path):
         ],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=60,
     )
     assert done.returncode == 2, done.stderr
     assert done.stderr.count("\n") == 1
