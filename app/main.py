@@ -14,10 +14,13 @@ from fastapi_offline import FastAPIOffline
 from app.api import experiments, health, plan, presets, runs, scene, text, tune
 from app.errors import install_error_handlers
 from app.experiments import ExperimentManager
+from app.limits import LogLimits
+from app.openapi import install_openapi
 from app.runs import RunManager
 from app.scene import relay
 from app.scene.model import SceneModel
 from app.scene.viser_scene import ViserScene
+from app.security import install_security
 from app.settings import Settings
 from app.storage import Storage
 from app.tuning_jobs import TuneManager
@@ -42,6 +45,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             queue_size=settings.queue_size,
             publish_hz=settings.publish_hz,
             max_run_duration_s=settings.max_run_duration_s,
+            log_limits=LogLimits(storage.logs_dir, settings.max_run_rows, settings.max_log_bytes),
         )
         tuner = TuneManager(
             storage,
@@ -83,6 +87,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     install_error_handlers(app)
+    install_security(app, settings)
+    install_openapi(app)
     for module in (health, presets, runs, experiments, plan, tune, scene, text, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"

@@ -62,6 +62,7 @@ from app.jobs import (
     check_source,
     resolve_path,
 )
+from app.limits import LogLimits
 from app.playback import Pose, RunningMetrics
 from app.records import RunRecord, RunSummary
 from app.storage import Storage, now_iso
@@ -71,7 +72,7 @@ from hilare_core.errors import require, require_finite
 from hilare_core.logs import write_log_csv, write_log_json
 from hilare_core.parameters import apply_assignments
 from hilare_core.robot import RobotSpec
-from hilare_core.run_inputs import validate_run_inputs
+from hilare_core.run_inputs import timeout_s, validate_run_inputs
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, SimulationResult, simulate
 
 MIN_SPEED = 1.0
@@ -161,10 +162,12 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         queue_size: int = 64,
         publish_hz: float = 60.0,
         max_run_duration_s: float = 900.0,
+        log_limits: LogLimits | None = None,
     ) -> None:
         super().__init__(
             storage, queue_size=queue_size, pools={BATCH: workers, REALTIME: 1}, merge=_merge_poses
         )
+        self._log_limits = log_limits
         self._frame_s = 1.0 / publish_hz
         self._max_run_duration_s = max_run_duration_s
 
@@ -212,6 +215,8 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         check_duration(points, pose, ctrl.v_r_mm_s, self._max_run_duration_s)
         window_s = require_finite("velocity_window_s", velocity_window_s)
         validate_run_inputs(points, pose, robot, ctrl, window_s)
+        if self._log_limits is not None:
+            self._log_limits.check(timeout_s(points, pose, ctrl.v_r_mm_s), robot.dt_s)
         run = Run(
             id=str(uuid.uuid4()),
             pool=REALTIME if realtime else BATCH,

@@ -11,6 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat, Stri
 from app.api import run_manager
 from app.api.models import JobCreated, PathSpec
 from app.errors import ERROR_RESPONSES
+from app.limits import MAX_OFFSET
 from app.records import RunRecord, RunSummary
 from app.runs import MAX_SPEED, MIN_SPEED, RunManager
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
@@ -79,7 +80,7 @@ _CONTROL_RESPONSES: dict[int | str, dict[str, Any]] = {
     "",
     status_code=201,
     response_model=JobCreated,
-    responses={422: ERROR_RESPONSES[422], 409: ERROR_RESPONSES[409], 429: ERROR_RESPONSES[429]},
+    responses={code: ERROR_RESPONSES[code] for code in (409, 422, 429, 507)},
     summary="Submit a run",
 )
 def submit_run(request: RunRequest, response: Response, runs: RunManager = Manager) -> RunRecord:
@@ -103,7 +104,7 @@ def submit_run(request: RunRequest, response: Response, runs: RunManager = Manag
 @router.get("", response_model=RunList, summary="List runs, newest first")
 def list_runs(
     limit: int = Query(50, ge=1, le=500),
-    offset: int = Query(0, ge=0),
+    offset: int = Query(0, ge=0, le=MAX_OFFSET),
     runs: RunManager = Manager,
 ) -> dict:
     """A page of run summaries (no inputs) and the total number of runs."""

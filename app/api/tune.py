@@ -8,6 +8,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictInt
 from app.api import tune_manager
 from app.api.models import JobCreated, PathSpec
 from app.errors import ERROR_RESPONSES
+from app.limits import MAX_OFFSET
 from app.records import TuneRecord
 from app.tuning_jobs import TUNING_DEFAULTS, TuneManager
 
@@ -72,7 +73,7 @@ def submit_tuning(
 @router.get("", response_model=TuneList, summary="List tuning jobs, newest first")
 def list_tunings(
     limit: int = Query(20, ge=1, le=200),
-    offset: int = Query(0, ge=0),
+    offset: int = Query(0, ge=0, le=MAX_OFFSET),
     tuner: TuneManager = Manager,
 ) -> dict:
     jobs, total = tuner.list(limit, offset)
