@@ -19,16 +19,17 @@ from __future__ import annotations
 
 import uuid
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 
 from app.disturbance_input import resolve_disturbance
 from app.jobs import (
-    Job,
     JobEvent,
     JobManager,
     JobStatus,
+    RequestJob,
     check_duration,
     check_source,
+    merge_progress,
     resolve_path,
 )
 from app.records import ExperimentRecord
@@ -47,16 +48,8 @@ DEFAULT_EXPERIMENT_RUNS = 100
 CHUNK_RUNS = 10  # runs per batched call: the progress and cancel granularity
 
 
-@dataclass(eq=False)
-class ExperimentJob(Job):
+class ExperimentJob(RequestJob):
     """An active experiment and its validated request (as stored)."""
-
-    request: dict = field(default_factory=dict)
-
-
-def _merge_progress(last: JobEvent, new: JobEvent) -> JobEvent | None:
-    same = last.kind == new.kind == "progress" and last.job_id == new.job_id
-    return new if same else None
 
 
 class ExperimentManager(JobManager[ExperimentJob, JobEvent, ExperimentRecord]):
@@ -70,7 +63,7 @@ class ExperimentManager(JobManager[ExperimentJob, JobEvent, ExperimentRecord]):
         self, storage: Storage, *, queue_size: int = 4, max_run_duration_s: float = 900.0
     ) -> None:
         super().__init__(
-            storage, queue_size=queue_size, pools={"experiments": 1}, merge=_merge_progress
+            storage, queue_size=queue_size, pools={"experiments": 1}, merge=merge_progress
         )
         self._max_run_duration_s = max_run_duration_s
 

@@ -152,6 +152,20 @@ class Job:
     finished: threading.Event = field(default_factory=threading.Event)  # it has ended
 
 
+@dataclass(eq=False)
+class RequestJob(Job):
+    """An active job whose validated request (as stored) is all its worker needs."""
+
+    request: dict = field(default_factory=dict)
+
+
+def merge_progress(last: JobEvent, new: JobEvent) -> JobEvent | None:
+    """Event-queue merge of job events: a newer progress event of the same job replaces the
+    older one still waiting."""
+    same = last.kind == new.kind == "progress" and last.job_id == new.job_id
+    return new if same else None
+
+
 J = TypeVar("J", bound=Job)
 E = TypeVar("E", bound=JobEvent)
 R = TypeVar("R", bound="JobRecord")

@@ -24,15 +24,15 @@ from __future__ import annotations
 
 import inspect
 import uuid
-from dataclasses import dataclass, field
 
 from app.jobs import (
-    Job,
     JobEvent,
     JobManager,
     JobStatus,
+    RequestJob,
     check_duration,
     check_source,
+    merge_progress,
     resolve_path,
 )
 from app.records import TuneRecord
@@ -49,16 +49,8 @@ TUNING_DEFAULTS = {
 }
 
 
-@dataclass(eq=False)
-class TuneJob(Job):
+class TuneJob(RequestJob):
     """An active tuning job and its validated request (settings, path)."""
-
-    request: dict = field(default_factory=dict)
-
-
-def _merge_progress(last: JobEvent, new: JobEvent) -> JobEvent | None:
-    same = last.kind == new.kind == "progress" and last.job_id == new.job_id
-    return new if same else None
 
 
 class TuneManager(JobManager[TuneJob, JobEvent, TuneRecord]):
@@ -76,7 +68,7 @@ class TuneManager(JobManager[TuneJob, JobEvent, TuneRecord]):
         max_evaluations: int = 100_000,
         max_run_duration_s: float = 900.0,
     ) -> None:
-        super().__init__(storage, queue_size=queue_size, pools={"tune": 1}, merge=_merge_progress)
+        super().__init__(storage, queue_size=queue_size, pools={"tune": 1}, merge=merge_progress)
         self._max_evaluations = max_evaluations
         self._max_run_duration_s = max_run_duration_s
 
