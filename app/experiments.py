@@ -25,7 +25,6 @@ from app.disturbance_input import resolve_disturbance
 from app.jobs import (
     JobEvent,
     JobManager,
-    JobStatus,
     RequestJob,
     check_duration,
     check_source,
@@ -140,12 +139,7 @@ class ExperimentManager(JobManager[ExperimentJob, JobEvent, ExperimentRecord]):
             on_progress=lambda progress: self._progress(job, progress),
             cancel=job.cancel,
         )
-        if not result.cancelled:
-            status, error = JobStatus.DONE, None
-        elif job.cancel_requested:
-            status, error = JobStatus.CANCELLED, None
-        else:
-            status, error = JobStatus.INTERRUPTED, "the server stopped while the job was running"
+        status, error = self.ending(job, result.cancelled)
         done = len(result.metrics)
         with self._cond:
             self._set_final(

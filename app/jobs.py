@@ -358,6 +358,16 @@ class JobManager(Generic[J, E, R]):
             job, status, "finished", finished_at=now_iso(), error=error, **fields
         )
 
+    @staticmethod
+    def ending(job: J, cancelled: bool) -> tuple[JobStatus, str | None]:
+        """(status, error) of a job whose work returned, `cancelled` if it stopped early: done,
+        cancelled on request, or interrupted by the server stopping."""
+        if not cancelled:
+            return JobStatus.DONE, None
+        if job.cancel_requested:
+            return JobStatus.CANCELLED, None
+        return JobStatus.INTERRUPTED, "the server stopped while the job was running"
+
     @property
     def stopping(self) -> bool:
         """The server is stopping (read with `_cond` held)."""

@@ -28,7 +28,6 @@ import uuid
 from app.jobs import (
     JobEvent,
     JobManager,
-    JobStatus,
     RequestJob,
     check_duration,
     check_source,
@@ -134,12 +133,7 @@ class TuneManager(JobManager[TuneJob, JobEvent, TuneRecord]):
             cancel=job.cancel,
             **settings,
         )
-        if not result.cancelled:
-            status, error = JobStatus.DONE, None
-        elif job.cancel_requested:
-            status, error = JobStatus.CANCELLED, None
-        else:
-            status, error = JobStatus.INTERRUPTED, "the server stopped while the job was running"
+        status, error = self.ending(job, result.cancelled)
         with self._cond:
             self._set_final(
                 job,
