@@ -1,6 +1,7 @@
 """The package list and package data for setuptools (the rest is in pyproject.toml): the
 top-level static/ directory ships inside the wheel as `app/static`, where `app.settings` finds it
-once installed, and the preset scenario files as `hilare_core/scenarios/*.json`."""
+once installed, and the preset scenario files as `hilare_core/scenarios/*.json`, and the
+scene page's keyboard script as `app/scene/keys.js`."""
 
 from setuptools import find_packages, setup
 
@@ -10,5 +11,6 @@ setup(
     package_data={
         "app.static": ["*.html", "*.css", "*.js", "screenshots/*.png"],
         "hilare_core.scenarios": ["*.json"],
+        "app.scene": ["*.js"],
     },
 )

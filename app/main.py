@@ -14,7 +14,7 @@ from fastapi_offline import FastAPIOffline
 from app.api import health, plan, presets, runs, scene, text, tune
 from app.errors import install_error_handlers
 from app.runs import RunManager
-from app.scene import relay
+from app.scene import keys, relay
 from app.scene.model import SceneModel
 from app.scene.viser_scene import ViserScene
 from app.settings import Settings
@@ -73,7 +73,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     install_error_handlers(app)
-    for module in (health, presets, runs, plan, tune, scene, text, relay):
+    for module in (health, presets, runs, plan, tune, scene, text, keys, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"
 

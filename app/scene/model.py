@@ -381,3 +381,76 @@ class SceneModel:
             setting_start=False,
         )
         return "start heading"
+
+    # Drawing and keys ------------------------------------------------------------------------
+
+    def append_waypoints(self, points) -> int:
+        """Append (n, 2) points [mm] (a drawn stroke) as one edit: one Undo removes them all.
+        Returns the number appended."""
+        with self._lock:
+            added = tuple(map(tuple, np.asarray(points, dtype=float).reshape(-1, 2).tolist()))
+            self._set(
+                [PATH, EDIT],
+                undoable=True,
+                waypoints=self._state.waypoints + added,
+                pending=(),
+                setting_start=False,
+            )
+            return len(added)
+
+    def set_waypoints(self, points, field: str = "waypoints") -> int:
+        """Replace the path by (n, 2) points [mm] (a written word, an SVG), start pose: waypoint
+        0 facing waypoint 1. InputError naming `field` (path unchanged) if a point is off the
+        platform. Returns the number of waypoints."""
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        with self._lock:
+            xmin, ymin, xmax, ymax = self._state.bounds
+            low, high = points.min(axis=0), points.max(axis=0)
+            require(
+                low[0] >= xmin and low[1] >= ymin and high[0] <= xmax and high[1] <= ymax,
+                field,
+                f"spans x {low[0]:.0f} to {high[0]:.0f}, y {low[1]:.0f} to {high[1]:.0f} mm: "
+                f"it leaves the {xmax - xmin:g} × {ymax - ymin:g} mm platform",
+            )
+            self._set(
+                [PATH, EDIT],
+                undoable=True,
+                waypoints=tuple(map(tuple, points.tolist())),
+                start_pose=None,
+                pending=(),
+                setting_start=False,
+            )
+            return len(points)
+
+    def delete_key(self) -> str:
+        """The Delete key: remove the selected obstacle, else the last waypoint."""
+        with self._lock:
+            s = self._state
+            if s.selected is not None:
+                self.delete_selected()
+                return f"deleted obstacle {s.selected}"
+            if not s.waypoints:
+                return "nothing to delete"
+            self._set([PATH, EDIT], undoable=True, waypoints=s.waypoints[:-1])
+            return f"deleted waypoint {len(s.waypoints) - 1}"
+
+    def cancel(self) -> str:
+        """The Esc key: drop pending clicks (a box corner, polygon vertices, a start position, a
+        Plan start without its goal) and the selection; with nothing pending, leave Obstacles
+        or Plan mode for Waypoints mode."""
+        with self._lock:
+            s = self._state
+            half_plan = s.plan_start is not None and s.plan_goal is None
+            if s.pending or s.setting_start or s.selected is not None or half_plan:
+                self._set(
+                    [EDIT],
+                    pending=(),
+                    setting_start=False,
+                    selected=None,
+                    plan_start=None if half_plan else s.plan_start,
+                )
+                return "cancelled"
+            if s.mode != "waypoints":
+                self.set_mode("waypoints")
+                return "waypoints mode"
+            return "nothing to cancel"

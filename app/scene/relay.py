@@ -22,6 +22,8 @@ from fastapi import APIRouter, Request, Response, WebSocket
 from starlette.websockets import WebSocketDisconnect
 from websockets.asyncio.client import connect
 
+from app.scene import keys
+
 CLIENT_PAGE = Path(viser.__file__).resolve().parent / "client" / "build" / "index.html"
 SUBPROTOCOL_PREFIX = "viser-v"
 MAX_MESSAGE_BYTES = 50 * 1024 * 1024  # viser's own limit
@@ -31,8 +33,10 @@ router = APIRouter(include_in_schema=False)
 
 @functools.cache
 def _client_page() -> tuple[bytes, bytes]:
-    """viser's client page titled Hilare, plain and gzipped (read once)."""
+    """viser's client page titled Hilare, with the keyboard shortcuts' script
+    (`app.scene.keys`), plain and gzipped (read once)."""
     page = CLIENT_PAGE.read_bytes().replace(b"<title>Viser</title>", b"<title>Hilare</title>", 1)
+    page = page.replace(b"</head>", keys.SCRIPT_TAG + b"</head>", 1)
     return page, gzip.compress(page, compresslevel=6)
 
 

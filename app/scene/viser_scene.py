@@ -27,6 +27,7 @@ from app.scene.model import EDIT, MODE, OBSTACLES, PATH, SceneModel
 from app.scene.panels import Panel, PanelContext, build_panels
 from app.scene.panels.controls import notify
 from app.scene.panels.gains import GainsPanel
+from app.scene.panels.help import HelpPanel
 from app.scene.panels.past_runs import PastRunsPanel
 from app.scene.panels.path import PathPanel
 from app.scene.panels.run import RunPanel
@@ -37,7 +38,14 @@ from hilare_core.errors import InputError
 
 PANEL_WIDTH_PX = 290
 # The control panel's tabs, in order.
-PANELS: tuple[type[Panel], ...] = (PathPanel, RunPanel, GainsPanel, TunePanel, PastRunsPanel)
+PANELS: tuple[type[Panel], ...] = (
+    PathPanel,
+    RunPanel,
+    GainsPanel,
+    TunePanel,
+    PastRunsPanel,
+    HelpPanel,
+)
 
 
 @contextlib.contextmanager

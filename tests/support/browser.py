@@ -104,3 +104,24 @@ def node_position_mm(page, name: str) -> tuple[float, float, float] | None:
     """A scene node's position [mm] in its parent's frame, or None if it is not in the page."""
     position = page.evaluate(NODE_POSITION_JS, name)
     return None if position is None else tuple(v * MM_PER_M for v in position)
+
+
+def drag_ground(page, points_mm, modifier: str = "Shift", on_the_way=None) -> None:
+    """Press at the first of the (x, y) [mm] points, move through the others with `modifier`
+    held, and release at the last; `on_the_way()` runs before the release (the button held)."""
+    pixels = [screen_point(page, p) for p in points_mm]
+    for px, py in pixels:
+        if px < TOAST_PX[0] and py < TOAST_PX[1]:
+            raise ValueError(f"({px:.0f}, {py:.0f}) px is under the WebGL toast")
+    page.keyboard.down(modifier)
+    try:
+        page.mouse.move(*pixels[0])
+        page.mouse.down()
+        for a, b in zip(pixels, pixels[1:]):
+            page.mouse.move(*b, steps=8)
+            page.wait_for_timeout(60)  # paces the pointer for the client's ~20 Hz drag events
+        if on_the_way is not None:
+            on_the_way()
+        page.mouse.up()
+    finally:
+        page.keyboard.up(modifier)

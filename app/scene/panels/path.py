@@ -9,6 +9,7 @@ import viser
 from app.scene.model import EDIT, MODE, MODES, SceneState
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.controls import actions, button, guarded, notify
+from app.scene.panels.draw import DrawControls
 from hilare_core.presets import preset_names
 
 
@@ -56,6 +57,7 @@ class PathPanel(Panel):
                 mime_type=".json,.csv,application/json,text/csv",
             )
             upload.on_upload(self._on_upload)
+            self.draw = DrawControls(ctx)
         with gui.add_folder("Obstacles", visible=False) as self.obstacle_folder:
             actions(
                 gui,
@@ -84,6 +86,7 @@ class PathPanel(Panel):
             self.obstacle_folder.visible = state.mode == "obstacles"
             self.plan_folder.visible = state.mode == "plan"
             self.hint.content = f"**{state.mode.capitalize()}** · {hint(state)}"
+        self.draw.on_model_change(state, changed)
 
     def _mode_setter(self, mode: str) -> Callable:
         return lambda event: self.ctx.model.set_mode(mode)
