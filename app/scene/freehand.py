@@ -95,8 +95,8 @@ class StrokeTool:
     def finish(self, points: list[tuple[float, float]], client=None) -> int:
         """Append the stroke's waypoints to the path; a stroke too short to follow is dropped
         with a notification. Returns the number of waypoints added."""
-        spacing_mm, tolerance_mm = self.settings()
         try:
+            spacing_mm, tolerance_mm = self.settings()
             waypoints = stroke_to_waypoints(
                 points, spacing_mm=spacing_mm, tolerance_mm=tolerance_mm, field="stroke"
             )

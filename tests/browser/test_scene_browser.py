@@ -127,5 +127,5 @@ def test_obstacle_from_two_corners_select_delete_and_a_waypoint_upload(page, htt
     page.get_by_role("button", name="Waypoints", exact=True).click()
     upload = tmp_path / "path.csv"
     upload.write_text("x_mm,y_mm\n200,200\n500,250\n700,600\n", encoding="utf-8")
-    page.locator("input[type=file]").set_input_files(upload)
+    page.locator("input[type=file][accept^='.json']").set_input_files(upload)
     wait_until(lambda: waypoints(http) == [[200, 200], [500, 250], [700, 600]], "the upload")

@@ -9,7 +9,7 @@ import math
 import pytest
 import shapely
 
-from tests.support.browser import click_ground, drag_ground, node_position_mm
+from tests.support.browser import click_ground, drag_ground, node_position_mm, text_field
 from tests.support.server import wait_until
 
 pytestmark = pytest.mark.browser
@@ -40,7 +40,7 @@ def test_a_shift_drag_stroke_becomes_waypoints_and_one_undo_removes_it(page, htt
     assert math.dist(stroke[0], STROKE[0]) <= 12.0 and math.dist(stroke[-1], STROKE[-1]) <= 12.0
     # ... no more than the spacing apart, and no more of them than the spacing needs: each leg
     # in ceil(length / spacing) pieces, plus a point or two where the corner is rounded.
-    gaps = [math.dist(a, b) for a, b in zip(stroke, stroke[1:])]
+    gaps = [math.dist(a, b) for a, b in zip(stroke, stroke[1:], strict=False)]
     assert max(gaps) <= SPACING_MM + 1e-6
     assert math.ceil(400 / SPACING_MM) + math.ceil(500 / SPACING_MM) + 1 <= len(stroke) <= 22
     page.get_by_role("button", name="Undo", exact=True).first.click()
@@ -71,10 +71,10 @@ def test_escape_cancels_a_pending_box_corner_then_leaves_obstacles_mode(page, ht
 
 
 def test_write_so_makes_a_path_that_runs_to_the_goal(page, http):
-    page.get_by_label("Word", exact=True).fill("So")
+    text_field(page, "Word").fill("So")
     page.get_by_role("button", name="Write", exact=True).click()
     written = wait_until(lambda: (w := waypoints(http)) and len(w) > 10 and w, "the word")
-    xs, ys = zip(*written)
+    xs, ys = zip(*written, strict=True)
     # The panel's defaults: a capital 400 mm high, the baseline from (100, 400) mm.
     assert max(ys) - min(ys) == pytest.approx(400.0, abs=25.0)
     assert min(xs) >= 100.0 - 25.0 and min(ys) >= 400.0 - 25.0
@@ -88,3 +88,15 @@ def test_write_so_makes_a_path_that_runs_to_the_goal(page, http):
     run = wait_until(finished, "the written path's run to finish", timeout_s=180)
     assert http.get(f"api/runs/{run['id']}").json()["waypoints"] == [list(p) for p in written]
     assert run["metrics"]["reached_goal"] is True
+
+
+def test_an_uploaded_svg_becomes_the_path_fitted_to_the_platform(page, http, tmp_path):
+    drawing = tmp_path / "square.svg"
+    drawing.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg"><path d="M0 0 H100 V100 H0 Z"/></svg>',
+        encoding="utf-8",
+    )
+    page.locator("input[type=file][accept^='.svg']").set_input_files(drawing)
+    square = wait_until(lambda: (w := waypoints(http)) and w, "the imported square")
+    # 800 mm a side (the 1000 mm width less 100 mm margins), centred; SVG's top left first.
+    assert square[0] == [100.0, 1150.0] and len(square) == 4 * 15 + 1

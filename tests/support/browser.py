@@ -117,11 +117,17 @@ def drag_ground(page, points_mm, modifier: str = "Shift", on_the_way=None) -> No
     try:
         page.mouse.move(*pixels[0])
         page.mouse.down()
-        for a, b in zip(pixels, pixels[1:]):
-            page.mouse.move(*b, steps=8)
+        for px, py in pixels[1:]:
+            page.mouse.move(px, py, steps=8)
             page.wait_for_timeout(60)  # paces the pointer for the client's ~20 Hz drag events
         if on_the_way is not None:
             on_the_way()
         page.mouse.up()
     finally:
         page.keyboard.up(modifier)
+
+
+def text_field(page, label: str):
+    """The panel's text input labelled `label` (viser's text label points at no input id, so
+    it is found as the input in the label's row; a playwright Locator)."""
+    return page.locator(f"xpath=//label[normalize-space()='{label}']/../../..//input").first

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import viser
-from viser._gui_handles import GuiEvent
+from viser._gui_handles import GuiEvent, UploadedFile
 
 
 def press(handle, value: str | None = None) -> None:
@@ -19,3 +19,26 @@ def press(handle, value: str | None = None) -> None:
 def headless_server(port: int) -> viser.ViserServer:
     """A viser server on 127.0.0.1 that no browser opens."""
     return viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
+
+
+class Notifications:
+    """Stands in for the viser client of a GUI event: records the notifications it is sent."""
+
+    def __init__(self) -> None:
+        self.sent: list[dict] = []
+
+    def add_notification(self, title: str, body: str, **options) -> None:
+        self.sent.append({"title": title, "body": body, **options})
+
+
+def upload(handle, name: str, content: bytes, client=None) -> None:
+    """Upload a file to an upload button as a client would; its callbacks run here, in order."""
+    handle._impl.value = UploadedFile(name=name, content=content)
+    for callback in list(handle._impl.update_cb):
+        callback(GuiEvent(client=client, client_id=None, target=handle))
+
+
+def press_as(handle, client) -> None:
+    """Press a button with `client` (e.g. `Notifications()`) as the event's client."""
+    for callback in list(handle._impl.update_cb):
+        callback(GuiEvent(client=client, client_id=None, target=handle))
