@@ -6,18 +6,32 @@ python -m tests.support.screenshots static/screenshots
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import tempfile
 from pathlib import Path
 
 import httpx
 
-from tests.support.browser import choose, chromium, click_ground, missing_browser, open_scene
+from tests.support.browser import (
+    choose,
+    chromium,
+    click_ground,
+    drag_ground,
+    missing_browser,
+    node_position_mm,
+    open_scene,
+    text_field,
+)
 from tests.support.server import serve, wait_until
+
+WAVE_T = [i / 24 for i in range(25)]
+LOOP_A = [i * 1.9 * math.pi / 24 for i in range(25)]  # most of a circle, still being drawn
 
 
 def take_screenshots(out_dir: Path) -> list[Path]:
-    """The README's pictures: the So run in progress, and a PRM plan around the obstacles."""
+    """The README's pictures: the So run in progress, a PRM plan around the obstacles, freehand
+    strokes, and a word written with *Write*."""
     out_dir.mkdir(parents=True, exist_ok=True)
     viewport = {"width": 800, "height": 600}
     with tempfile.TemporaryDirectory() as data_dir, serve(data_dir) as base, chromium() as browser:
@@ -55,7 +69,45 @@ def take_screenshots(out_dir: Path) -> list[Path]:
         page.wait_for_timeout(1500)
         paths.append(out_dir / "prm-plan.png")
         page.screenshot(path=paths[1])
+        paths.append(out_dir / "freehand-stroke.png")
+        _freehand(page, http, paths[-1])
+        paths.append(out_dir / "written-so.png")
+        _written(page, http, paths[-1])
     return paths
+
+
+def _empty_waypoints_mode(page, http) -> None:
+    assert http.put("api/scene", json={"waypoints": []}).status_code == 200
+    page.get_by_role("button", name="Waypoints", exact=True).click()
+    wait_until(lambda: page.get_by_text("Waypoints · 0 waypoints").count(), "an empty path")
+
+
+def _freehand(page, http, path: Path) -> None:
+    """A wave drawn with shift-drag, made waypoints, and a second stroke while it is drawn."""
+    _empty_waypoints_mode(page, http)
+    wave = [(150.0 + 700.0 * t, 350.0 + 140.0 * math.sin(4 * math.pi * t)) for t in WAVE_T]
+    drag_ground(page, wave)
+    wait_until(lambda: len(http.get("api/scene").json()["waypoints"]) > 10, "the wave")
+    loop = [(500.0 + 220.0 * math.sin(a), 850.0 - 220.0 * math.cos(a)) for a in LOOP_A]
+
+    def shoot() -> None:
+        wait_until(lambda: node_position_mm(page, "/stroke/live") is not None, "the live stroke")
+        page.wait_for_timeout(500)  # let software WebGL draw it
+        page.screenshot(path=path)
+
+    drag_ground(page, loop, on_the_way=shoot)
+
+
+def _written(page, http, path: Path) -> None:
+    """ "So" written by the Path tab's Write, the Draw folder in view."""
+    _empty_waypoints_mode(page, http)
+    text_field(page, "Word").fill("So")
+    write = page.get_by_role("button", name="Write", exact=True)
+    write.click()
+    wait_until(lambda: len(http.get("api/scene").json()["waypoints"]) > 10, "the written word")
+    write.scroll_into_view_if_needed()
+    page.wait_for_timeout(1500)  # let software WebGL draw it
+    page.screenshot(path=path)
 
 
 def main(argv: list[str] | None = None) -> int:
