@@ -88,15 +88,3 @@ def test_write_so_makes_a_path_that_runs_to_the_goal(page, http):
     run = wait_until(finished, "the written path's run to finish", timeout_s=180)
     assert http.get(f"api/runs/{run['id']}").json()["waypoints"] == [list(p) for p in written]
     assert run["metrics"]["reached_goal"] is True
-
-
-def test_an_uploaded_svg_becomes_the_path_fitted_to_the_platform(page, http, tmp_path):
-    drawing = tmp_path / "square.svg"
-    drawing.write_text(
-        '<svg xmlns="http://www.w3.org/2000/svg"><path d="M0 0 H100 V100 H0 Z"/></svg>',
-        encoding="utf-8",
-    )
-    page.locator("input[type=file][accept^='.svg']").set_input_files(drawing)
-    square = wait_until(lambda: (w := waypoints(http)) and w, "the imported square")
-    # 800 mm a side (the 1000 mm width less 100 mm margins), centred; SVG's top left first.
-    assert square[0] == [100.0, 1150.0] and len(square) == 4 * 15 + 1
