@@ -14,7 +14,7 @@ from app.scene.panels.draw import DrawControls
 from app.scene.panels.path import PathPanel
 from hilare_core.errors import InputError
 from hilare_core.text import text_waypoints
-from tests.support.viser_handles import Notifications, press, press_as, upload
+from tests.support.viser_handles import Notifications, press, upload
 
 KEPT = [[200.0, 200.0], [320.0, 200.0], [320.0, 330.0]]
 # A 100-unit square: fitted into the 1000 × 1500 mm platform less 100 mm a side it is 800 mm
@@ -41,7 +41,7 @@ def test_write_replaces_the_path_by_the_word_at_the_panels_height(scene, draw):
     scene.model.replace({"waypoints": KEPT})
     draw.word.value, draw.height.value = "Hi", 300.0
     client = Notifications()
-    press_as(draw.write_button, client)
+    press(draw.write_button, client=client)
     written = np.array(waypoints(scene))
     expected = text_waypoints("Hi", height_mm=300.0)  # the core's word, with the defaults
     np.testing.assert_array_equal(written, expected)
@@ -65,7 +65,7 @@ def test_write_with_bad_input_names_the_field_and_keeps_the_path(
     scene.model.replace({"waypoints": KEPT})
     draw.word.value, draw.height.value = word, height_mm
     client = Notifications()
-    press_as(draw.write_button, client)
+    press(draw.write_button, client=client)
     assert waypoints(scene) == KEPT
     assert client.sent[-1]["color"] == "red" and client.sent[-1]["body"].startswith(f"{field}:")
 

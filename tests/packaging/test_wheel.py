@@ -103,6 +103,7 @@ def test_hilare_serve_from_the_venv_serves_pages_and_static_files(venv, tmp_path
     with serve(tmp_path / "data", command=hilare, env=env, cwd=tmp_path) as base:
         with httpx.Client(base_url=base, timeout=60) as http:
             pages = ("/", "/runs", "/static/app.js", "/static/style.css", "/api/health")
+            pages += ("/scene/keys.js",)  # the scene page's keyboard script, app/scene/keys.js
             for path in (*pages, "/api/presets/so"):
                 response = http.get(path)
                 assert response.status_code == 200, (path, response.text[:200])

@@ -6,14 +6,14 @@ import viser
 from viser._gui_handles import GuiEvent, UploadedFile
 
 
-def press(handle, value: str | None = None) -> None:
+def press(handle, value: str | None = None, client=None) -> None:
     """Press a button (or, with `value`, that button of a button group) as a client would,
-    minus the client: its callbacks run here, in order, with `event.client` None."""
+    minus the client: its callbacks run here, in order, with `event.client` None (or `client`,
+    e.g. a `Notifications`)."""
     if value is not None:
         assert value in handle.options, f"{value!r} is not one of {handle.options}"
         handle._impl.value = value
-    for callback in list(handle._impl.update_cb):
-        callback(GuiEvent(client=None, client_id=None, target=handle))
+    _fire(handle, client)
 
 
 def headless_server(port: int) -> viser.ViserServer:
@@ -34,11 +34,9 @@ class Notifications:
 def upload(handle, name: str, content: bytes, client=None) -> None:
     """Upload a file to an upload button as a client would; its callbacks run here, in order."""
     handle._impl.value = UploadedFile(name=name, content=content)
-    for callback in list(handle._impl.update_cb):
-        callback(GuiEvent(client=client, client_id=None, target=handle))
+    _fire(handle, client)
 
 
-def press_as(handle, client) -> None:
-    """Press a button with `client` (e.g. `Notifications()`) as the event's client."""
+def _fire(handle, client) -> None:
     for callback in list(handle._impl.update_cb):
         callback(GuiEvent(client=client, client_id=None, target=handle))
