@@ -17,7 +17,7 @@ from app.experiments import ExperimentManager
 from app.limits import LogLimits
 from app.openapi import install_openapi
 from app.runs import RunManager
-from app.scene import relay
+from app.scene import keys, relay
 from app.scene.model import SceneModel
 from app.scene.viser_scene import ViserScene
 from app.security import install_security
@@ -89,7 +89,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_error_handlers(app)
     install_security(app, settings)
     install_openapi(app)
-    for module in (health, presets, runs, experiments, plan, tune, scene, text, relay):
+    for module in (health, presets, runs, experiments, plan, tune, scene, text, keys, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"
 
