@@ -11,7 +11,7 @@ from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 from fastapi_offline import FastAPIOffline
 
-from app.api import health, plan, presets, runs, scene, text, tune
+from app.api import evaluate, health, plan, presets, runs, scene, text, tune
 from app.errors import install_error_handlers
 from app.runs import RunManager
 from app.scene import relay
@@ -73,7 +73,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     install_error_handlers(app)
-    for module in (health, presets, runs, plan, tune, scene, text, relay):
+    for module in (health, presets, runs, plan, tune, scene, text, evaluate, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"
 

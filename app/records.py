@@ -20,7 +20,7 @@ class RunSummary(JobRecord):
         description="same keys and values as `hilare simulate --json`; null until it ends"
     )
     log_rows: int | None = Field(description="rows (1 ms ticks) of the log; null: no log")
-    logs: dict[str, str] | None = Field(description="URLs of the CSV and JSON logs")
+    logs: dict[str, str] | None = Field(description="URLs of the CSV, JSON and MCAP logs")
     progress: float | None = Field(description="0-1 while queued, running, paused, done")
 
 
@@ -31,6 +31,9 @@ class RunRecord(RunSummary):
     start_pose: tuple[float, float, float]
     params: dict[str, float] = Field(description="every controller and robot field")
     velocity_window_s: float
+    map: dict[str, Any] | None = Field(
+        None, description="the platform's bounds and obstacles, for a run made from a scenario"
+    )
 
 
 class FrontPoint(BaseModel):

@@ -21,7 +21,8 @@ Interface (all methods are thread-safe; they raise `InputError` for bad input, `
     manager.get(run_id); manager.list(limit=50, offset=0) -> (records, total)
     manager.pause(run_id); manager.resume(run_id); manager.cancel(run_id); manager.delete(run_id)
     manager.result(run_id) -> SimulationResult   # a stored run with its full trace (its trail)
-    manager.log_path(run_id, "csv" | "json") -> Path
+    manager.log_path(run_id, "csv" | "json" | "mcap") -> Path
+    manager.scenario(run_id) -> Scenario       # the setup that reproduces a stored run
     unsubscribe = manager.subscribe(callback)   # or manager.unsubscribe(callback)
 
 ``callback(event: RunEvent)`` is called on the events thread, so it must be quick and lock what
@@ -66,9 +67,12 @@ from app.storage import Storage, now_iso
 from hilare_core.controller import ControllerParams
 from hilare_core.errors import require, require_finite
 from hilare_core.logs import write_log_csv, write_log_json
+from hilare_core.maps import ObstacleMap, parse_map
+from hilare_core.mcap_log import write_log_mcap
 from hilare_core.parameters import apply_assignments
 from hilare_core.robot import RobotSpec
 from hilare_core.run_inputs import validate_run_inputs
+from hilare_core.scenario import Scenario
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, SimulationResult, simulate
 
 MIN_SPEED = 1.0
@@ -79,7 +83,7 @@ _SUMMARY_COLUMNS = (
     "id", "created_at", "started_at", "finished_at", "status", "source", "realtime",
     "speed", "preset", "metrics", "error", "log_rows",
 )  # fmt: skip
-_LOG_WRITERS = {"csv": write_log_csv, "json": write_log_json}
+_LOG_WRITERS = {"csv": write_log_csv, "json": write_log_json, "mcap": write_log_mcap}
 
 logger = logging.getLogger(__name__)
 
@@ -129,6 +133,10 @@ class Run(Job):
         )
 
 
+def _map(record: RunRecord) -> ObstacleMap | None:
+    return None if record.map is None else parse_map(record.map, "map")
+
+
 def _merge_poses(last: RunEvent, new: RunEvent) -> RunEvent | None:
     """Two poses of one run waiting for delivery become the newer with both trails."""
     if not (last.pose and new.pose and last.job_id == new.job_id):
@@ -172,6 +180,7 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         realtime: bool = False,
         speed: float = 1.0,
         source: str = "api",
+        obstacle_map: ObstacleMap | None = None,
     ) -> RunRecord:
         """Validate and queue a run; returns its record (status `queued`).
 
@@ -183,6 +192,8 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             velocity_window_s: trailing window of the measured linear velocity [s].
             realtime: play back at `speed` × real time (1-100) instead of as fast as possible.
             source: "api" or "gui".
+            obstacle_map: the platform the run is on, kept with the record (its scenario and
+                MCAP log show it; the simulation does not use it).
         """
         check_source(source)
         speed = require_finite("speed", speed)
@@ -218,6 +229,7 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             "start_pose": list(pose),
             "params": {**asdict(ctrl), **asdict(robot)},
             "velocity_window_s": window_s,
+            "map": None if obstacle_map is None else obstacle_map.as_dict(),
         }
         return self._enqueue(run, row)
 
@@ -236,11 +248,20 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         )
 
     def log_path(self, run_id: str, fmt: str) -> Path:
-        """The run's log as a "csv" or "json" file, written by hilare_core.logs on first use."""
-        self._with_log(run_id)
+        """The run's log as a "csv", "json" or "mcap" file, written by the core's writer on
+        first use (the MCAP log with the run's obstacle map, when it has one)."""
+        record = self._with_log(run_id)
+        if fmt == "mcap":
+            return self._storage.log_file(
+                run_id, fmt, lambda path: write_log_mcap(self.result(run_id), path, _map(record))
+            )
         return self._storage.log_file(
             run_id, fmt, lambda path: _LOG_WRITERS[fmt](self.result(run_id), path)
         )
+
+    def scenario(self, run_id: str) -> Scenario:
+        """The scenario that reproduces a stored run (path, platform, robot, params, window)."""
+        return Scenario.from_result(self.result(run_id), _map(self.get(run_id)))
 
     # Control -------------------------------------------------------------------------------
 

@@ -6,6 +6,7 @@ Layout of the data dir::
     logs/<run id>.npy     the full 1 ms trace (ticks × TRACE_COLUMNS, float64), written atomically
     logs/<run id>.csv     the CSV log, rendered from the trace on first download (atomically)
     logs/<run id>.json    the JSON log, likewise
+    logs/<run id>.mcap    the MCAP log (hilare_core.mcap_log), likewise
 
 The trace is kept in binary so that a run is `done` as soon as it is simulated; the CSV and JSON
 logs are rendered by `hilare_core.logs` from it, byte for byte what `hilare simulate` writes.
@@ -27,7 +28,7 @@ import numpy as np
 from hilare_core.logs import write_atomic
 
 DATABASE_NAME = "hilare.sqlite3"
-LOG_FORMATS = ("csv", "json")
+LOG_FORMATS = ("csv", "json", "mcap")
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
@@ -47,7 +48,8 @@ CREATE TABLE IF NOT EXISTS runs (
     velocity_window_s REAL NOT NULL,
     metrics TEXT,
     error TEXT,
-    log_rows INTEGER
+    log_rows INTEGER,
+    map TEXT
 );
 CREATE TABLE IF NOT EXISTS tune_jobs (
     seq INTEGER PRIMARY KEY AUTOINCREMENT,
@@ -67,8 +69,10 @@ CREATE TABLE IF NOT EXISTS tune_jobs (
 );
 """
 _JSON_COLUMNS = frozenset(
-    {"waypoints", "start_pose", "params", "metrics", "request", "front", "reference_point"}
+    {"waypoints", "start_pose", "params", "metrics", "request", "front", "reference_point", "map"}
 )
+# Columns added after a table was first released: (table, column, SQL type), added on open.
+_ADDED_COLUMNS = (("runs", "map", "TEXT"),)
 _BOOL_COLUMNS = frozenset({"realtime"})
 _TABLES = frozenset({"runs", "tune_jobs"})
 
@@ -114,6 +118,10 @@ class Storage:
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.executescript(_SCHEMA)
+        for table, column, sql_type in _ADDED_COLUMNS:
+            names = {row[1] for row in self._db.execute(f"PRAGMA table_info({table})")}
+            if column not in names:
+                self._db.execute(f"ALTER TABLE {table} ADD COLUMN {column} {sql_type}")
 
     def close(self) -> None:
         """Close the database (the WAL is checkpointed)."""

@@ -29,6 +29,8 @@ REQUIRED_COLUMNS = ("t_s", "x_mm", "y_mm")
 LOG_COLUMNS = ("v_cmd_mm_s", "steps_right", "steps_left", "true_x_mm", "true_y_mm")
 # Columns only this product's run log has: a file with all of them is one of its logs.
 _RUN_LOG_MARKERS = ("omega_cmd_rad_s", "steps_right", "steps_left", "waypoint_index")
+# The parameters that change an evaluation; the others drive the simulated robot only.
+EVALUATION_PARAMS = ("d_t_mm", "v_r_mm_s")
 MAX_SAMPLES = 5_000_000
 MAX_VELOCITY_WINDOW_S = 10.0
 # A sample is a switch instant when its time is a whole number of periods within this fraction

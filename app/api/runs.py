@@ -1,7 +1,9 @@
-"""/api/runs: submit runs, read them and their logs, pause, resume, cancel, delete."""
+"""/api/runs: submit runs (a path or a scenario), read them, their logs and scenarios, compare
+them, pause, resume, cancel, delete."""
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from typing import Any
 
 from fastapi import APIRouter, Depends, Query, Response
@@ -13,19 +15,24 @@ from app.api.models import JobCreated, PathSpec
 from app.errors import ERROR_RESPONSES
 from app.records import RunRecord, RunSummary
 from app.runs import MAX_SPEED, MIN_SPEED, RunManager
+from hilare_core.compare import compare_metrics
+from hilare_core.errors import require
+from hilare_core.scenario import parse_scenario, scenario_document
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
 
 router = APIRouter(prefix="/api/runs", tags=["runs"])
 
 
 class RunRequest(PathSpec):
-    """A run: `waypoints` or a `preset`, optionally a start pose and parameter fields."""
+    """A run: `waypoints` or a `preset`, optionally a start pose and parameter fields; or a
+    whole `scenario` document."""
 
     model_config = ConfigDict(
         extra="forbid",
         json_schema_extra={
             "examples": [
                 {"preset": "so"},
+                {"scenario": {"format_version": 1, "waypoints": [[0, 0], [300, 0]]}},
                 {
                     "waypoints": [[200, 200], [600, 200], [600, 500]],
                     "start_pose": [200, 200, 0],
@@ -50,6 +57,41 @@ class RunRequest(PathSpec):
         description="× real time for realtime runs",
         json_schema_extra={"minimum": MIN_SPEED, "maximum": MAX_SPEED},
     )
+    scenario: dict[str, Any] | None = Field(
+        None,
+        description="a scenario document (docs/scenarios.md) instead of waypoints, preset, "
+        "start_pose, params and velocity_window_s",
+    )
+
+    def run_inputs(self) -> dict[str, Any]:
+        """The path, parameters and platform of the run, from the fields or the scenario."""
+        if self.scenario is None:
+            return {
+                "waypoints": self.waypoints,
+                "preset": self.preset,
+                "start_pose": self.start_pose,
+                "params": self.params,
+                "velocity_window_s": self.velocity_window_s,
+            }
+        for name in _SCENARIO_EXCLUDES & self.model_fields_set:
+            require(False, name, "give either a scenario or this field, not both")
+        scenario = parse_scenario(self.scenario, "scenario")
+        require(
+            scenario.disturbance.is_ideal,
+            "scenario.disturbance",
+            "the app runs ideal scenarios only; run a disturbed one with hilare simulate",
+        )
+        return {
+            "waypoints": scenario.waypoints,
+            "start_pose": scenario.resolved_start_pose(),
+            "params": {**asdict(scenario.params), **asdict(scenario.robot)},
+            "velocity_window_s": scenario.velocity_window_s,
+            "obstacle_map": scenario.map,
+        }
+
+
+# Fields a scenario replaces.
+_SCENARIO_EXCLUDES = frozenset({"waypoints", "preset", "start_pose", "params", "velocity_window_s"})
 
 
 class RunList(BaseModel):
@@ -77,11 +119,7 @@ _CONTROL_RESPONSES: dict[int | str, dict[str, Any]] = {
 def submit_run(request: RunRequest, response: Response, runs: RunManager = Manager) -> RunRecord:
     """Queue a batch or realtime run; poll its `url` until `status` is `done`."""
     record = runs.submit(
-        request.waypoints,
-        preset=request.preset,
-        start_pose=request.start_pose,
-        params=request.params,
-        velocity_window_s=request.velocity_window_s,
+        **request.run_inputs(),
         realtime=request.realtime,
         speed=request.speed,
         source="api",
@@ -99,6 +137,36 @@ def list_runs(
     """A page of run summaries (no inputs) and the total number of runs."""
     records, total = runs.list(limit, offset)
     return {"runs": records, "total": total, "limit": limit, "offset": offset}
+
+
+class Comparison(BaseModel):
+    """Runs side by side (hilare_core.compare.compare_metrics)."""
+
+    runs: list[str]
+    reference: str
+    metrics: dict[str, dict[str, Any]] = Field(
+        description='metric -> {"values", "difference", "relative_difference"}, in run order; '
+        "differences from the reference (the first run), null for flags and lists"
+    )
+
+
+# Before /{run_id}: "compare" is not a run id.
+@router.get(
+    "/compare",
+    response_model=Comparison,
+    responses={404: ERROR_RESPONSES[404], 422: ERROR_RESPONSES[422]},
+    summary="Compare the metrics of stored runs",
+)
+def compare_runs(
+    ids: str = Query(
+        description="two or more run ids, comma-separated; the first is the reference"
+    ),
+    runs: RunManager = Manager,
+) -> dict:
+    """Each metric of each run and its difference from the first run's."""
+    wanted = [i.strip() for i in ids.split(",") if i.strip()]
+    require(len(wanted) >= 2, "ids", f"needs at least 2 run ids, got {len(wanted)}")
+    return compare_metrics({i: runs.get(i).metrics or {} for i in wanted})
 
 
 @router.get("/{run_id}", response_model=RunRecord, responses=_ID_RESPONSES, summary="One run")
@@ -133,6 +201,31 @@ def get_log_json(run_id: str, runs: RunManager = Manager) -> FileResponse:
         media_type="application/json",
         filename=f"hilare-{run_id}.json",
     )
+
+
+@router.get(
+    "/{run_id}/log.mcap",
+    response_class=FileResponse,
+    responses={**_CONTROL_RESPONSES, 200: {"content": {"application/octet-stream": {}}}},
+    summary="The run as MCAP, for Foxglove",
+)
+def get_log_mcap(run_id: str, runs: RunManager = Manager) -> FileResponse:
+    """Poses, path, obstacles, velocities and errors, as `hilare simulate --log-mcap`."""
+    return FileResponse(
+        runs.log_path(run_id, "mcap"),
+        media_type="application/octet-stream",
+        filename=f"hilare-{run_id}.mcap",
+    )
+
+
+@router.get(
+    "/{run_id}/scenario",
+    responses=_CONTROL_RESPONSES,
+    summary="The scenario that reproduces a run",
+)
+def get_run_scenario(run_id: str, runs: RunManager = Manager) -> dict:
+    """A scenario document (docs/scenarios.md): POST it back as `{"scenario": ...}`."""
+    return scenario_document(runs.scenario(run_id))
 
 
 @router.post(

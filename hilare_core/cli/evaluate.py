@@ -7,13 +7,17 @@ import argparse
 from hilare_core.cli.common import apply_assignments, parse_set_options, print_json
 from hilare_core.controller import ControllerParams
 from hilare_core.errors import require
-from hilare_core.evaluate import default_switch_period_s, evaluate_trajectory, load_trajectory
+from hilare_core.evaluate import (
+    EVALUATION_PARAMS,
+    default_switch_period_s,
+    evaluate_trajectory,
+    load_trajectory,
+)
 from hilare_core.paths import load_waypoints
 from hilare_core.robot import RobotSpec
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
 
-# The parameters that change an evaluation; the others drive the simulated robot only.
-_SETTABLE = ("d_t_mm", "v_r_mm_s")
+_SETTABLE = EVALUATION_PARAMS
 
 
 def register(subparsers) -> None:

@@ -1,0 +1,54 @@
+"""The scene as a scenario and back: the path and platform of the SceneModel, the gains of the
+Gains tab (docs/scenarios.md)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, replace
+
+from app.scene.model import SceneModel
+from app.scene.panels import Panel
+from app.scene.panels.gains import GainsPanel
+from hilare_core.controller import ControllerParams
+from hilare_core.errors import require
+from hilare_core.scenario import Scenario
+
+
+def scene_scenario(model: SceneModel, panels: Sequence[Panel] = ()) -> Scenario:
+    """The current scene (waypoints, start pose, bounds, obstacles) and the Gains tab's values
+    as a scenario; InputError while the scene has fewer than 2 waypoints."""
+    state = model.snapshot()
+    require(
+        len(state.waypoints) >= 2,
+        "waypoints",
+        f"the scene has {len(state.waypoints)} waypoints; a scenario needs at least 2",
+    )
+    params = ControllerParams()
+    for panel in panels:
+        if isinstance(panel, GainsPanel):
+            params = replace(params, **panel.params())
+    return Scenario(
+        waypoints=state.waypoints,
+        start_pose=state.start_pose,
+        map=state.obstacle_map,
+        params=params,
+    )
+
+
+def load_scene_scenario(
+    model: SceneModel, scenario: Scenario, panels: Sequence[Panel] = ()
+) -> dict:
+    """Show the scenario: its path and platform in the model (undoable), its gains in the
+    Gains tab; returns the scene document as stored."""
+    document = {
+        "waypoints": scenario.waypoints.tolist(),
+        "start_pose": None if scenario.start_pose is None else list(scenario.start_pose),
+    }
+    if scenario.map is not None:
+        document.update(scenario.map.as_dict())
+    stored = model.replace(document)
+    gains: Mapping[str, float] = asdict(scenario.params)
+    for panel in panels:
+        if isinstance(panel, GainsPanel):
+            panel.set_gains(gains)
+    return stored
