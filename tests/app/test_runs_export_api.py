@@ -210,7 +210,7 @@ def test_evaluate_errors_name_the_field(client):
         "trajectory.t_s[2]": body,
         "trajectory": {"waypoints": [[0, 0], [10, 0]]},
         "params.k1": {**body, "params": {"k1": 1.0}},
-        "waypoints": {"trajectory": columns},
+        "waypoints": {"trajectory": {**columns, "t_s": [0.0, 1.0, 2.0]}},
     }
     for field, request in cases.items():
         response = client.post("/api/evaluate", json=request)
