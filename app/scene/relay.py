@@ -38,7 +38,11 @@ def _client_page() -> tuple[bytes, bytes]:
 
 @router.get("/")
 def client_page(request: Request) -> Response:
-    """The 3D scene and its control panel, full-window."""
+    """The 3D scene and its control panel, full-window; `?run=ID` opens a stored run in the
+    Replay tab (of every open page: the panel is shared)."""
+    run_id = request.query_params.get("run")
+    if run_id:
+        request.app.state.scene.replay(run_id)
     plain, zipped = _client_page()
     headers = {"Cache-Control": "no-cache", "Vary": "Accept-Encoding"}
     if "gzip" in request.headers.get("accept-encoding", ""):

@@ -29,6 +29,7 @@ from app.scene.panels.controls import notify
 from app.scene.panels.gains import GainsPanel
 from app.scene.panels.past_runs import PastRunsPanel
 from app.scene.panels.path import PathPanel
+from app.scene.panels.replay import ReplayPanel
 from app.scene.panels.run import RunPanel
 from app.scene.panels.tune import TunePanel
 from app.scene.publisher import Publisher
@@ -37,7 +38,14 @@ from hilare_core.errors import InputError
 
 PANEL_WIDTH_PX = 290
 # The control panel's tabs, in order.
-PANELS: tuple[type[Panel], ...] = (PathPanel, RunPanel, GainsPanel, TunePanel, PastRunsPanel)
+PANELS: tuple[type[Panel], ...] = (
+    PathPanel,
+    RunPanel,
+    GainsPanel,
+    TunePanel,
+    PastRunsPanel,
+    ReplayPanel,
+)
 
 
 @contextlib.contextmanager
@@ -122,6 +130,12 @@ class ViserScene:
         """The port viser listens on (127.0.0.1 only)."""
         assert self.server is not None
         return self.server.get_port()
+
+    def replay(self, run_id: str) -> None:
+        """Open a stored run in the Replay tab (the page link `/?run=ID`)."""
+        for panel in self.panels:
+            if isinstance(panel, ReplayPanel):
+                panel.open(run_id)
 
     def _on_model_change(self, changed: frozenset) -> None:
         """Redraw what changed (called with the model lock held)."""
