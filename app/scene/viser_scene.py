@@ -25,7 +25,9 @@ from app.scene import geometry
 from app.scene.layers import SceneLayers
 from app.scene.model import EDIT, MODE, OBSTACLES, PATH, SceneModel
 from app.scene.panels import Panel, PanelContext, build_panels
+from app.scene.panels.compare_runs import CompareRunsPanel
 from app.scene.panels.controls import notify
+from app.scene.panels.files import FilesPanel
 from app.scene.panels.gains import GainsPanel
 from app.scene.panels.past_runs import PastRunsPanel
 from app.scene.panels.path import PathPanel
@@ -45,6 +47,8 @@ PANELS: tuple[type[Panel], ...] = (
     TunePanel,
     PastRunsPanel,
     ReplayPanel,
+    CompareRunsPanel,
+    FilesPanel,
 )
 
 

@@ -61,6 +61,7 @@ class ReplayPanel(Panel):
         self._dirty.set()
         self._options: dict[str, str] = {}
         self._echo = False  # the panel itself is moving the scrubber
+        self._notice = ""  # shown above the status: why a link's run did not open
         self._drawn_index: int | None = None
         self._trail = Trail()
         self._target_index: int | None = None
@@ -122,7 +123,9 @@ class ReplayPanel(Panel):
                 return
             now = time.monotonic()
             t_s, playing = self._clock.position(now), self._clock.playing
-            self.status.content = replay_text(self.timeline, t_s, playing, self._clock.speed)
+            self.status.content = self._notice + replay_text(
+                self.timeline, t_s, playing, self._clock.speed
+            )
             self.play_button.label = "Pause" if playing else "Play"
             if now >= self._next_cursor:
                 self._next_cursor = now + 1.0 / CURSOR_HZ
@@ -149,6 +152,7 @@ class ReplayPanel(Panel):
         timeline = self.timelines.get(key)
         with self._lock:
             self.timeline = timeline
+            self._notice = ""
             self._clock = ReplayClock(timeline.duration_s)
             self._clock.set_speed(float(self.speed.value), time.monotonic())
             self._drawn_index = self._target_index = None
@@ -174,7 +178,9 @@ class ReplayPanel(Panel):
             self.load(key)
             self.choose(key)
         except (NotFound, Conflict) as exc:
-            self.status.content = f"Cannot replay run `{key}`: {exc}"
+            with self._lock:
+                self._notice = f"Cannot replay run `{key}`: {exc}\n\n"
+                self.status.content = self._notice
 
     def _on_load(self, event) -> None:
         key = self._options.get(self.choice.value)
@@ -246,20 +252,21 @@ class ReplayPanel(Panel):
     # Drawing ----------------------------------------------------------------------------------
 
     def _loop(self) -> None:
+        """Draw frames at REPLAY_HZ while playing, and the last one when it stops."""
         frame_s = 1.0 / REPLAY_HZ
+        was_playing = False
         while not self._stop.is_set():
-            with self._lock:
-                playing = self.timeline is not None and self._clock.playing
-            if not playing:
-                self._wake.wait()
-                self._wake.clear()
-                continue
             started = time.monotonic()
             with self._lock:
-                if self.timeline is not None:
+                if self.timeline is not None and (was_playing or self._clock.playing):
                     t_s = self._clock.position(started)
                     self._draw(t_s)
                     self._set_scrubber(t_s)
+                was_playing = self.timeline is not None and self._clock.playing
+            if not was_playing:
+                self._wake.wait()
+                self._wake.clear()
+                continue
             self._stop.wait(max(0.0, frame_s - (time.monotonic() - started)))
 
     def _draw(self, t_s: float) -> None:
