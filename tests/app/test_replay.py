@@ -126,7 +126,9 @@ def test_play_runs_to_the_end_and_stops_there(client, submit, wait_for_status, w
     assert replay.position() == pytest.approx(log["t_s"][-1])
     end = np.array([log["x_mm"][-1], log["y_mm"][-1]])
     wait_until(lambda: np.allclose(_robot_mm(client), end), "the robot at the last sample")
-    assert replay.scrubber.value == pytest.approx(log["t_s"][-1], abs=0.005)
+    wait_until(
+        lambda: abs(replay.scrubber.value - log["t_s"][-1]) <= 0.005, "the scrubber at the end"
+    )
     assert replay.frames_drawn > 2
     wait_until(lambda: replay.status.content.startswith("**paused**"), "the status")
     wait_until(lambda: len(replay.cte_plot.data[0]) > 2, "the played curve")
