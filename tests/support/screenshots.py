@@ -12,12 +12,15 @@ from pathlib import Path
 
 import httpx
 
+from app.records import RunSummary
+from app.scene.panels.past_runs import run_label
 from tests.support.browser import choose, chromium, click_ground, missing_browser, open_scene
 from tests.support.server import serve, wait_until
 
 
 def take_screenshots(out_dir: Path) -> list[Path]:
-    """The README's pictures: the So run in progress, and a PRM plan around the obstacles."""
+    """The README's pictures: the So run in progress, a PRM plan around the obstacles, a stored
+    So run on the replay timeline, and two So runs compared."""
     out_dir.mkdir(parents=True, exist_ok=True)
     viewport = {"width": 800, "height": 600}
     with tempfile.TemporaryDirectory() as data_dir, serve(data_dir) as base, chromium() as browser:
@@ -55,6 +58,42 @@ def take_screenshots(out_dir: Path) -> list[Path]:
         page.wait_for_timeout(1500)
         paths.append(out_dir / "prm-plan.png")
         page.screenshot(path=paths[1])
+        paths += replay_and_compare(page, http, out_dir)
+    return paths
+
+
+def _batch_run(http: httpx.Client, **body) -> RunSummary:
+    url = http.post("api/runs", json=body).json()["url"]
+    wait_until(lambda: http.get(url).json()["status"] == "done", "a batch run")
+    return RunSummary.model_validate(http.get(url).json())
+
+
+def replay_and_compare(page, http: httpx.Client, out_dir: Path) -> list[Path]:
+    """The So run scrubbed to 60 % on the Replay tab; the paper's d_T against 60 mm."""
+    page.get_by_role("tab", name="Path").click()
+    page.get_by_role("button", name="Waypoints", exact=True).click()  # the mode
+    choose(page, "Preset", "so")
+    page.get_by_role("button", name="Load preset").click()
+    paper = _batch_run(http, preset="so")
+    soft = _batch_run(http, preset="so", params={"d_t_mm": 60.0})
+    wait_until(lambda: page.get_by_text("Planned").count() == 0, "the plan's note to close")
+    http.get("", params={"run": paper.id})  # the page link opens it in the Replay tab
+    page.get_by_role("tab", name="Replay", exact=True).click()
+    thumb = page.get_by_role("slider").last
+    box = thumb.locator("xpath=ancestor::div[contains(@class, 'Slider-root')]").bounding_box()
+    page.mouse.click(box["x"] + 0.6 * box["width"], box["y"] + box["height"] / 2)
+    wait_until(lambda: float(thumb.get_attribute("aria-valuenow")) > 0, "the scrubbed time")
+    page.wait_for_timeout(1500)
+    paths = [out_dir / "replay-timeline.png"]
+    page.screenshot(path=paths[0])
+    page.get_by_role("tab", name="Compare", exact=True).click()
+    choose(page, "Run A", run_label(paper))
+    choose(page, "Run B", run_label(soft))
+    page.get_by_role("button", name="Compare", exact=True).click()
+    wait_until(lambda: page.get_by_text("B−A").count(), "the comparison table")
+    page.wait_for_timeout(1500)
+    paths.append(out_dir / "compare-runs.png")
+    page.screenshot(path=paths[1])
     return paths
 
 
