@@ -21,7 +21,7 @@ from hilare_core.evaluate import SampledScore, Trajectory
 from hilare_core.simulate import SimulationResult
 
 # Frames drawn per second while a timeline plays (viser sends at most ~57 frames/s).
-REPLAY_HZ = 30.0
+REPLAY_HZ = 60.0
 # The error curves of a timeline keep at most this many points.
 CURVE_POINTS = 600
 MIN_REPLAY_SPEED, MAX_REPLAY_SPEED = 0.1, 50.0

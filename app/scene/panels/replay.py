@@ -31,6 +31,9 @@ from app.scene.replay import (
 RUNS_LISTED = 20
 # The plots' cursor (the end of the played curve) moves at most this often [Hz].
 CURSOR_HZ = 4.0
+# The scrubber follows a playing replay at most this often [Hz] (a GUI update re-renders the
+# panel, which costs the page more than a moved node).
+SCRUBBER_HZ = 10.0
 
 
 def replay_text(timeline: Timeline, t_s: float, playing: bool, speed: float) -> str:
@@ -255,13 +258,16 @@ class ReplayPanel(Panel):
         """Draw frames at REPLAY_HZ while playing, and the last one when it stops."""
         frame_s = 1.0 / REPLAY_HZ
         was_playing = False
+        next_scrubber = 0.0
         while not self._stop.is_set():
             started = time.monotonic()
             with self._lock:
                 if self.timeline is not None and (was_playing or self._clock.playing):
                     t_s = self._clock.position(started)
                     self._draw(t_s)
-                    self._set_scrubber(t_s)
+                    if started >= next_scrubber or not self._clock.playing:
+                        next_scrubber = started + 1.0 / SCRUBBER_HZ
+                        self._set_scrubber(t_s)
                 was_playing = self.timeline is not None and self._clock.playing
             if not was_playing:
                 self._wake.wait()
