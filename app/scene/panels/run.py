@@ -1,4 +1,5 @@
-"""The Run tab: run the drawn path in real time, pause, stop, live metrics and plots, logs."""
+"""The Run tab: run the drawn path in real time, pause, stop, live metrics and plots, logs
+(CSV, JSON, MCAP)."""
 
 from __future__ import annotations
 
@@ -102,6 +103,7 @@ class RunPanel(Panel):
             {
                 "CSV": lambda e: self._download(e, "csv"),
                 "JSON": lambda e: self._download(e, "json"),
+                "MCAP": lambda e: self._download(e, "mcap"),
             },
         )
         self.download.visible = False
