@@ -21,6 +21,7 @@ Interface (all methods are thread-safe; they raise `InputError` for bad input, `
     manager.get(run_id); manager.list(limit=50, offset=0) -> (records, total)
     manager.pause(run_id); manager.resume(run_id); manager.cancel(run_id); manager.delete(run_id)
     manager.result(run_id) -> SimulationResult   # a stored run with its full trace (its trail)
+    manager.live(run_id) -> (SimulationResult, played_s)   # a realtime run being played back
     manager.log_path(run_id, "csv" | "json" | "mcap") -> Path
     manager.scenario(run_id) -> Scenario       # the setup that reproduces a stored run
     unsubscribe = manager.subscribe(callback)   # or manager.unsubscribe(callback)
@@ -110,6 +111,7 @@ class Run(Job):
     played_s: float = 0.0  # simulated time played before `anchor`
     anchor: float | None = None  # monotonic time the playback last started; None when held
     duration_s: float | None = None  # of the simulated run, once known
+    result: SimulationResult | None = None  # the simulated run being played back
 
     def played(self, now: float) -> float:
         """Simulated seconds played at monotonic time `now`."""
@@ -247,6 +249,15 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             metrics=record.metrics or {},
         )
 
+    def live(self, run_id: str) -> tuple[SimulationResult, float]:
+        """A realtime run being played back: its simulated run and the seconds played so far
+        (the scene scrubs back over them); Conflict for any other run."""
+        with self._cond:
+            run = self._active.get(run_id)
+            if run is None or run.result is None:
+                raise Conflict(f"run {run_id} is not being played back")
+            return run.result, min(run.played(time.monotonic()), run.duration_s or 0.0)
+
     def log_path(self, run_id: str, fmt: str) -> Path:
         """The run's log as a "csv", "json" or "mcap" file, written by the core's writer on
         first use (the MCAP log with the run's obstacle map, when it has one)."""
@@ -350,6 +361,7 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         metrics = RunningMetrics(result)
         with self._cond:
             run.duration_s = n_ticks * dt_s
+            run.result = result
             if not run.paused and not run.cancel_requested:
                 run.anchor = time.monotonic()
         shown = 0

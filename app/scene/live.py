@@ -82,6 +82,10 @@ class Trail:
         self._dirty.clear()
         return [(i, np.array(self.chunks[i])) for i in dirty]
 
+    def mark_all_dirty(self) -> None:
+        """Every chunk is to be drawn again."""
+        self._dirty = set(range(len(self.chunks)))
+
     def points(self) -> np.ndarray:
         """All positions, (n, 2) [mm]."""
         joined = [p for i, chunk in enumerate(self.chunks) for p in chunk[1 if i else 0 :]]

@@ -73,6 +73,19 @@ class Publisher:
         self._thread: threading.Thread | None = None
         self._ticks: Sequence[Callable[[], None]] = ()
         self._target_index: int | None = None
+        self._held = False  # the Replay tab is scrubbing the followed run: draw nothing
+
+    def hold(self, held: bool) -> None:
+        """Stop drawing the followed run (the Replay tab scrubs it), or draw it again, whole:
+        the caller has removed what it drew of the trail."""
+        with self._lock:
+            self._held = held
+            if not held:
+                playback = self._playback
+                playback.trail.mark_all_dirty()
+                playback.pose_dirty = playback.pose is not None
+                self._target_index = None
+        self._wake.set()
 
     def start(self, ticks: Sequence[Callable[[], None]] = ()) -> None:
         """Follow the runs; call each of `ticks` at PLOT_HZ on the publisher thread."""
@@ -150,6 +163,8 @@ class Publisher:
 
     def _publish_frame(self) -> None:
         with self._lock:
+            if self._held:
+                return
             playback = self._playback
             restarted, record = playback.restarted, playback.record
             pose = playback.pose if playback.pose_dirty else None
@@ -169,7 +184,7 @@ class Publisher:
 
     def _publish_trail(self) -> None:
         with self._lock:
-            chunks = self._playback.trail.take_dirty()
+            chunks = [] if self._held else self._playback.trail.take_dirty()
         if chunks:
             with self._layers.server.atomic():
                 self._layers.draw_trail_chunks(chunks)

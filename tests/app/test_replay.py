@@ -142,3 +142,27 @@ def test_a_page_link_opens_a_run_in_the_replay_tab(client, submit, wait_for_stat
     assert record["id"][:6] in replay.choice.value
     assert client.get("/?run=nope").status_code == 200
     assert replay.status.content.startswith("Cannot replay run `nope`")
+
+
+def test_a_live_run_is_scrubbed_back_then_rejoined(client, submit, wait_until, replay):
+    created = submit(client, waypoints=[[0, 0], [400, 0]], realtime=True, speed=1.0)
+    scene = client.app.state.scene
+    wait_until(lambda: scene.publisher.followed()[0] == created["id"], "the live run")
+    wait_until(lambda: scene.runs.live(created["id"])[1] > 1.0, "a second played")
+    press(replay.live_button)
+    assert replay.timeline.key == created["id"] and not replay.rejoin_button.disabled
+    edge = replay.scrubber.max
+    assert 1.0 < edge < 10.0 and replay.position() == pytest.approx(edge)
+    result, _ = scene.runs.live(created["id"])
+    replay.scrubber.value = 0.5
+    row = int(np.flatnonzero(result.column("t_s") <= 0.5 + 1e-12)[-1])
+    scrubbed = result.trace[row, 1:3]
+    np.testing.assert_allclose(_robot_mm(client), scrubbed)
+    # The live edge moves on while the robot stays where it was scrubbed to.
+    wait_until(lambda: replay.scrubber.max > edge + 0.5, "the live edge to move on")
+    np.testing.assert_allclose(_robot_mm(client), scrubbed)
+    press(replay.rejoin_button)
+    assert replay.timeline is None and replay.scrubber.disabled
+    played = scene.runs.live(created["id"])[1]
+    wait_until(lambda: _robot_mm(client)[0] > 40.0 * (played - 0.5), "the robot back at the run")
+    client.post(f"/api/runs/{created['id']}/cancel")

@@ -65,6 +65,7 @@ class ReplayPanel(Panel):
         self._options: dict[str, str] = {}
         self._echo = False  # the panel itself is moving the scrubber
         self._notice = ""  # shown above the status: why a link's run did not open
+        self._live_id: str | None = None  # the realtime run being scrubbed while it plays
         self._drawn_index: int | None = None
         self._trail = Trail()
         self._target_index: int | None = None
@@ -83,6 +84,8 @@ class ReplayPanel(Panel):
         self.scrubber = gui.add_slider("Time [s]", min=0.0, max=1.0, step=0.01, initial_value=0.0)
         self.scrubber.disabled = True
         self.scrubber.on_update(self._on_scrub)
+        self.live_button = button(gui, "Scrub the live run", lambda e: self.scrub_live())
+        self.rejoin_button = button(gui, "Back to live", lambda e: self.rejoin(), disabled=True)
         self.status = gui.add_markdown("Choose a recorded run and press **Replay it**.")
         common: dict = dict(aspect=2.0, legend={"show": False})
         self._scales: dict = {"x": {"time": False, "auto": False, "range": [0.0, 1.0]}}
@@ -124,6 +127,8 @@ class ReplayPanel(Panel):
         with self._lock:
             if self.timeline is None:
                 return
+            if self._live_id is not None:
+                self._follow_live_edge()
             now = time.monotonic()
             t_s, playing = self._clock.position(now), self._clock.playing
             self.status.content = self._notice + replay_text(
@@ -133,6 +138,16 @@ class ReplayPanel(Panel):
             if now >= self._next_cursor:
                 self._next_cursor = now + 1.0 / CURSOR_HZ
                 self._draw_cursor(t_s)
+
+    def _follow_live_edge(self) -> None:
+        """The scrubber reaches as far as the live run has played (lock held)."""
+        assert self.timeline is not None and self._live_id is not None
+        try:
+            _, played_s = self.ctx.runs.live(self._live_id)
+        except Conflict:  # it has ended: the whole run is there
+            played_s, self._live_id = self.timeline.duration_s, None
+        self._clock.duration_s = played_s
+        self.scrubber.max = max(played_s, 0.01)
 
     # Choosing and loading -------------------------------------------------------------------
 
@@ -154,26 +169,59 @@ class ReplayPanel(Panel):
         """Put the run (id) or upload (key) on the timeline, paused at its start."""
         timeline = self.timelines.get(key)
         with self._lock:
-            self.timeline = timeline
-            self._notice = ""
-            self._clock = ReplayClock(timeline.duration_s)
-            self._clock.set_speed(float(self.speed.value), time.monotonic())
-            self._drawn_index = self._target_index = None
-            own = self.ctx.model.snapshot().waypoints == tuple(map(tuple, timeline.waypoints))
-            self.ctx.layers.start_run_layer(timeline.waypoints.tolist(), timeline.d_t_mm, own)
-            self._trail = Trail()
-            self._scales = {
-                "x": {"time": False, "auto": False, "range": [0.0, timeline.duration_s]}
-            }
-            for plot in (self.cte_plot, self.velocity_plot):
-                plot.scales = self._scales
-            self.scrubber.max = max(timeline.duration_s, 0.01)
-            self.scrubber.disabled = False
-            self.play_button.disabled = False
-            self._set_scrubber(0.0)
-            self._draw(0.0)
-            self._draw_cursor(0.0)
+            self._live_id = None
+            self._show(timeline, timeline.duration_s, 0.0)
         return timeline
+
+    def scrub_live(self) -> Timeline:
+        """Take the realtime run being played on the timeline, paused at its live edge: it can
+        be scrubbed back over what it has played, and `rejoin` goes back to the live view."""
+        run_id, _ = self.ctx.publisher.followed()
+        result, played_s = self.ctx.runs.live(run_id)
+        label = f"{run_label(self.ctx.runs.get(run_id))} (live)"
+        timeline = Timeline.from_result(run_id, label, result)
+        with self._lock:
+            self._live_id = run_id
+            self._show(timeline, played_s, played_s)
+        return timeline
+
+    def rejoin(self) -> None:
+        """Back to the live view of the realtime run: the publisher draws it again."""
+        with self._lock:
+            self._clock.pause(time.monotonic())
+            self._live_id = None
+            self._unload()
+        self.ctx.layers.scene.remove_by_name("/run/trail")
+        self.ctx.publisher.hold(False)
+
+    def _unload(self) -> None:
+        self.timeline = None
+        self.scrubber.disabled = self.play_button.disabled = self.rejoin_button.disabled = True
+        self.status.content = "Choose a recorded run and press **Replay it**."
+
+    def _show(self, timeline: Timeline, until_s: float, at_s: float) -> None:
+        """Draw the timeline at at_s, scrubbable up to until_s (lock held); the live view
+        holds off meanwhile."""
+        self.ctx.publisher.hold(True)
+        self.timeline = timeline
+        self._notice = ""
+        self._clock = ReplayClock(until_s)
+        self._clock.set_speed(float(self.speed.value), time.monotonic())
+        self._drawn_index = self._target_index = None
+        own = self.ctx.model.snapshot().waypoints == tuple(map(tuple, timeline.waypoints))
+        self.ctx.layers.start_run_layer(timeline.waypoints.tolist(), timeline.d_t_mm, own)
+        self._trail = Trail()
+        self._scales = {"x": {"time": False, "auto": False, "range": [0.0, timeline.duration_s]}}
+        for plot in (self.cte_plot, self.velocity_plot):
+            plot.scales = self._scales
+        self.scrubber.max = max(until_s, 0.01)
+        self.scrubber.disabled = False
+        self.play_button.disabled = False
+        self.rejoin_button.disabled = self.ctx.publisher.idle()
+        self._clock.seek(at_s, time.monotonic())
+        self._set_scrubber(at_s)
+        self._draw(at_s)
+        self._draw_cursor(at_s)
 
     def open(self, key: str) -> None:
         """Select and load a run from a link (`/?run=ID`); a bad id is said in the status."""
@@ -249,8 +297,9 @@ class ReplayPanel(Panel):
         if event.kind == "started" and event.record is not None and event.record.realtime:
             with self._lock:  # a live run takes the robot and the run layer over
                 self._clock.pause(time.monotonic())
-                self.timeline = None
-                self.scrubber.disabled = self.play_button.disabled = True
+                self._live_id = None
+                self._unload()
+            self.ctx.publisher.hold(False)
 
     # Drawing ----------------------------------------------------------------------------------
 
