@@ -9,6 +9,7 @@ import io
 import numpy as np
 import pytest
 
+from app.errors import Conflict
 from app.scene.geometry import MM_PER_M
 from app.scene.panels.replay import ReplayPanel
 from app.scene.replay import ReplayClock, Timeline, thin
@@ -148,7 +149,14 @@ def test_a_live_run_is_scrubbed_back_then_rejoined(client, submit, wait_until, r
     created = submit(client, waypoints=[[0, 0], [400, 0]], realtime=True, speed=1.0)
     scene = client.app.state.scene
     wait_until(lambda: scene.publisher.followed()[0] == created["id"], "the live run")
-    wait_until(lambda: scene.runs.live(created["id"])[1] > 1.0, "a second played")
+
+    def played_s() -> float:
+        try:
+            return scene.runs.live(created["id"])[1]
+        except Conflict:  # still being simulated
+            return 0.0
+
+    wait_until(lambda: played_s() > 1.0, "a second played")
     press(replay.live_button)
     assert replay.timeline.key == created["id"] and not replay.rejoin_button.disabled
     edge = replay.scrubber.max
