@@ -111,12 +111,12 @@ def evaluate(request: EvaluateRequest) -> dict[str, Any]:
             f"does not affect an evaluation; use {', '.join(EVALUATION_PARAMS)}",
         )
     trajectory = request.samples()
+    waypoints: object = request.waypoints
     if request.preset is not None:
         require(request.waypoints is None, "preset", "give either waypoints or a preset, not both")
         waypoints = get_preset(request.preset).waypoints
     else:
         require(request.waypoints is not None, "waypoints", "are required unless a preset is given")
-        waypoints = request.waypoints
     _, params = apply_assignments(dict(request.params), RobotSpec(), ControllerParams())
     period = request.switch_period_s
     if period is None:

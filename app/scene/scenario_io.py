@@ -6,6 +6,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, replace
 
+import numpy as np
+
 from app.scene.model import SceneModel
 from app.scene.panels import Panel
 from app.scene.panels.gains import GainsPanel
@@ -28,7 +30,7 @@ def scene_scenario(model: SceneModel, panels: Sequence[Panel] = ()) -> Scenario:
         if isinstance(panel, GainsPanel):
             params = replace(params, **panel.params())
     return Scenario(
-        waypoints=state.waypoints,
+        waypoints=np.array(state.waypoints, dtype=np.float64),
         start_pose=state.start_pose,
         map=state.obstacle_map,
         params=params,

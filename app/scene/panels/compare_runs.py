@@ -130,14 +130,14 @@ class CompareRunsPanel(Panel):
             chosen = slot.value
             slot.options = [NONE, *self._options]
             if chosen in self._options:
-                slot.value = chosen
+                slot.value = chosen  # type: ignore[misc]  # viser's stubs
 
     def select(self, keys: list[str]) -> None:
         """Choose these run ids / upload keys in slots A, B, C."""
         self.refresh()
         by_key = {key: label for label, key in self._options.items()}
         for slot, key in zip(self.slots, [*keys, *[None] * SLOTS], strict=False):
-            slot.value = by_key.get(key, NONE) if key else NONE
+            slot.value = by_key.get(key, NONE) if key else NONE  # type: ignore[misc]  # viser's stubs
 
     def compare(self, keys: list[str]) -> list[Timeline]:
         """Draw and tabulate these runs (2 or 3), the first the reference."""

@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import PurePath
 
+import numpy as np
 import viser
 
 from app.scene.panels import Panel, PanelContext
@@ -76,7 +77,7 @@ class FilesPanel(Panel):
     def evaluate(self, name: str, content: bytes) -> Timeline:
         """Score an uploaded trajectory on the drawn path; it joins the Replay and Compare
         lists and is loaded for replay."""
-        waypoints = self.ctx.model.snapshot().waypoints
+        waypoints = np.array(self.ctx.model.snapshot().waypoints, dtype=np.float64)
         require(len(waypoints) >= 2, "waypoints", "draw or load the path the trajectory followed")
         trajectory = parse_trajectory_csv(_text(name, content), name)
         gains = self.ctx.panel(GainsPanel).params()

@@ -162,7 +162,7 @@ class ReplayPanel(Panel):
         self.refresh()
         for label, option in self._options.items():
             if option == key:
-                self.choice.value = label
+                self.choice.value = label  # type: ignore[misc]  # viser's stubs
                 return
 
     def load(self, key: str) -> Timeline:
@@ -285,7 +285,7 @@ class ReplayPanel(Panel):
     def _set_scrubber(self, t_s: float) -> None:
         self._echo = True
         try:
-            self.scrubber.value = round(t_s, 2)
+            self.scrubber.value = round(t_s, 2)  # type: ignore[misc]  # viser's stubs
         finally:
             self._echo = False
 
