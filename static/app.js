@@ -89,6 +89,9 @@ async function refreshRuns() {
       if (run.logs) {
         link(logs, "CSV", run.logs.csv);
         link(logs, "JSON", run.logs.json);
+        link(logs, "MCAP", run.logs.mcap);
+        link(logs, "Scenario", `${run.url}/scenario`);
+        link(logs, "Replay", `/?run=${encodeURIComponent(run.id)}`);
       }
       const actions = row.insertCell();
       if (run.status === "running" && run.realtime) {
