@@ -11,6 +11,7 @@ import pytest
 
 from app.errors import Conflict
 from app.scene.geometry import MM_PER_M
+from app.scene.panels.past_runs import PastRunsPanel
 from app.scene.panels.replay import ReplayPanel
 from app.scene.replay import ReplayClock, Timeline, thin
 from tests.support.viser_handles import press
@@ -134,6 +135,15 @@ def test_play_runs_to_the_end_and_stops_there(client, submit, wait_for_status, w
     wait_until(lambda: replay.status.content.startswith("**paused**"), "the status")
     wait_until(lambda: len(replay.cte_plot.data[0]) > 2, "the played curve")
     assert replay.cte_plot.data[0][-1] <= log["t_s"][-1]
+
+
+def test_the_runs_tab_opens_a_run_on_the_timeline(client, submit, wait_for_status, replay):
+    record, log = _stored_run(client, submit, wait_for_status, waypoints=[[0, 0], [80, 0]])
+    past = next(p for p in client.app.state.scene.panels if isinstance(p, PastRunsPanel))
+    past.refresh()
+    past.choice.value = next(o for o in past.choice.options if record["id"][:6] in o)
+    press(past.replay_button)
+    assert replay.timeline.key == record["id"] and replay.scrubber.max == log["t_s"][-1]
 
 
 def test_a_page_link_opens_a_run_in_the_replay_tab(client, submit, wait_for_status, replay):

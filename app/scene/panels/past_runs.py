@@ -37,6 +37,7 @@ class PastRunsPanel(Panel):
         self.choice = gui.add_dropdown("Past run", ["–"])
         self.show_button = button(gui, "Show its trail", self._on_show, icon=viser.Icon.EYE)
         button(gui, "Hide trail", lambda e: ctx.layers.hide_past_trail())
+        self.replay_button = button(gui, "Replay it", self._on_replay, icon=viser.Icon.PLAYER_PLAY)
         button(gui, "Refresh", lambda e: self._dirty.set(), icon=viser.Icon.REFRESH)
         gui.add_markdown("[All runs, logs and the REST API](/runs) · [API docs](/docs)")
 
@@ -68,3 +69,14 @@ class PastRunsPanel(Panel):
             raise NotFound("choose a past run first (Refresh lists them)")
         self.ctx.layers.draw_past_trail(self.ctx.runs.result(run_id).trace[:, 1:3])
         self.ctx.panel(RunPanel).show_record(self.ctx.runs.get(run_id))
+
+    def _on_replay(self, event) -> None:
+        """Open the chosen run on the Replay tab's timeline."""
+        from app.scene.panels.replay import ReplayPanel  # here: it imports this module
+
+        run_id = self._labels.get(self.choice.value)
+        if run_id is None:
+            raise NotFound("choose a past run first (Refresh lists them)")
+        replay = self.ctx.panel(ReplayPanel)
+        replay.load(run_id)
+        replay.choose(run_id)
