@@ -16,7 +16,7 @@ from app.errors import ERROR_RESPONSES
 from app.records import RunRecord, RunSummary
 from app.runs import MAX_SPEED, MIN_SPEED, RunManager
 from hilare_core.compare import compare_metrics
-from hilare_core.errors import require
+from hilare_core.errors import InputError, require
 from hilare_core.scenario import parse_scenario, scenario_document
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
 
@@ -73,8 +73,9 @@ class RunRequest(PathSpec):
                 "params": self.params,
                 "velocity_window_s": self.velocity_window_s,
             }
-        for name in _SCENARIO_EXCLUDES & self.model_fields_set:
-            require(False, name, "give either a scenario or this field, not both")
+        clash = sorted(_SCENARIO_EXCLUDES & self.model_fields_set)
+        if clash:
+            raise InputError(clash[0], "give either a scenario or this field, not both")
         scenario = parse_scenario(self.scenario, "scenario")
         require(
             scenario.disturbance.is_ideal,

@@ -25,6 +25,8 @@ REPLAY_HZ = 60.0
 # The error curves of a timeline keep at most this many points.
 CURVE_POINTS = 600
 MIN_REPLAY_SPEED, MAX_REPLAY_SPEED = 0.1, 50.0
+# Stored runs' timelines kept in memory, the most recently chosen.
+CACHED_TIMELINES = 8
 
 
 def thin(t_s: np.ndarray, values: np.ndarray, points: int = CURVE_POINTS):
@@ -210,7 +212,8 @@ class Timelines:
             return found
         timeline = Timeline.from_result(key, self._label(key), self._result(key))
         with self._lock:
-            self._cache = {key: timeline, **dict(list(self._cache.items())[:7])}
+            kept = list(self._cache.items())[: CACHED_TIMELINES - 1]
+            self._cache = {key: timeline, **dict(kept)}
         return timeline
 
     def forget(self, key: str) -> None:
