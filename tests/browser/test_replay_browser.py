@@ -92,7 +92,7 @@ def test_a_scenario_uploaded_in_the_page_runs_and_comes_back(page, http, tmp_pat
     newest = lambda: http.get("api/runs", params={"limit": 1}).json()["runs"]  # noqa: E731
     wait_until(lambda: newest() and newest()[0]["status"] == "done", "the run to finish")
     back = http.get(f"api/runs/{newest()[0]['id']}/scenario").json()
-    for key in ("waypoints", "start_pose"):
+    for key in ("bounds", "obstacles", "waypoints", "start_pose"):
         assert back[key] == scenario[key]
     assert back["params"]["k2"] == 2.5 and back["params"]["v_r_mm_s"] == 45.0
     page.get_by_role("tab", name="Files", exact=True).click()

@@ -143,6 +143,7 @@ class RunPanel(Panel):
             realtime=True,
             speed=float(self.speed.value),
             source="gui",
+            obstacle_map=state.obstacle_map,
         )
 
     def _on_pause(self, event) -> None:
