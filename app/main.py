@@ -11,12 +11,16 @@ from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 from fastapi_offline import FastAPIOffline
 
-from app.api import evaluate, health, plan, presets, runs, scene, text, tune
+from app.api import evaluate, experiments, health, plan, presets, runs, scene, text, tune
 from app.errors import install_error_handlers
+from app.experiments import ExperimentManager
+from app.limits import LogLimits
+from app.openapi import install_openapi
 from app.runs import RunManager
 from app.scene import relay
 from app.scene.model import SceneModel
 from app.scene.viser_scene import ViserScene
+from app.security import install_security
 from app.settings import Settings
 from app.storage import Storage
 from app.tuning_jobs import TuneManager
@@ -41,6 +45,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             queue_size=settings.queue_size,
             publish_hz=settings.publish_hz,
             max_run_duration_s=settings.max_run_duration_s,
+            log_limits=LogLimits(storage.logs_dir, settings.max_run_rows, settings.max_log_bytes),
         )
         tuner = TuneManager(
             storage,
@@ -48,20 +53,29 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             max_evaluations=settings.max_tune_evaluations,
             max_run_duration_s=settings.max_run_duration_s,
         )
+        experimenter = ExperimentManager(
+            storage,
+            queue_size=settings.experiment_queue_size,
+            max_run_duration_s=settings.max_run_duration_s,
+        )
         manager.start()
         tuner.start()
+        experimenter.start()
         app.state.runs, app.state.tuner = manager, tuner
+        app.state.experiments = experimenter
         app.state.scene = ViserScene(
             SceneModel(),
             manager,
             tuner,
             port=settings.viser_port,
             publish_hz=settings.publish_hz,
+            experiments=experimenter,
         )
         try:
             app.state.scene.start()
             yield
         finally:
+            await asyncio.to_thread(experimenter.stop)
             await asyncio.to_thread(tuner.stop)
             await asyncio.to_thread(manager.stop)
             app.state.scene.stop()
@@ -73,7 +87,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     install_error_handlers(app)
-    for module in (health, presets, runs, plan, tune, scene, text, evaluate, relay):
+    install_security(app, settings)
+    install_openapi(app)
+    for module in (health, presets, runs, experiments, plan, tune, scene, text, evaluate, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"
 

@@ -16,7 +16,8 @@ Interface (all methods are thread-safe; they raise `InputError` for bad input, `
     manager = RunManager(storage, workers=2, queue_size=64, publish_hz=60)
     manager.start() / manager.stop()            # stop interrupts what is left and joins threads
     record = manager.submit(waypoints, start_pose=None, params={"k2": 3.0},
-                            velocity_window_s=0.05, realtime=True, speed=10, source="gui")
+                            velocity_window_s=0.05, realtime=True, speed=10, source="gui",
+                            disturbance="experiment", seed=7)
     # or manager.submit(preset="so", ...); record is the dict GET /api/runs/{id} returns
     manager.get(run_id); manager.list(limit=50, offset=0) -> (records, total)
     manager.pause(run_id); manager.resume(run_id); manager.cancel(run_id); manager.delete(run_id)
@@ -50,6 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
+from app.disturbance_input import resolve_disturbance
 from app.errors import Conflict
 from app.jobs import (
     ACTIVE_STATUSES,
@@ -62,17 +64,19 @@ from app.jobs import (
     check_source,
     resolve_path,
 )
+from app.limits import LogLimits
 from app.playback import Pose, RunningMetrics
 from app.records import RunRecord, RunSummary
 from app.storage import Storage, now_iso
 from hilare_core.controller import ControllerParams
+from hilare_core.disturbance import DisturbanceProfile, get_disturbance, validate_seed
 from hilare_core.errors import require, require_finite
 from hilare_core.logs import write_log_csv, write_log_json
 from hilare_core.maps import ObstacleMap, parse_map
 from hilare_core.mcap_log import write_log_mcap
 from hilare_core.parameters import apply_assignments
 from hilare_core.robot import RobotSpec
-from hilare_core.run_inputs import validate_run_inputs
+from hilare_core.run_inputs import timeout_s, validate_run_inputs
 from hilare_core.scenario import Scenario
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, SimulationResult, simulate
 
@@ -82,9 +86,10 @@ BATCH, REALTIME = "batch", "realtime"  # the worker pools
 # Columns of GET /api/runs: the record without its (possibly long) inputs.
 _SUMMARY_COLUMNS = (
     "id", "created_at", "started_at", "finished_at", "status", "source", "realtime",
-    "speed", "preset", "metrics", "error", "log_rows",
+    "speed", "preset", "metrics", "error", "log_rows", "seed",
 )  # fmt: skip
 _LOG_WRITERS = {"csv": write_log_csv, "json": write_log_json, "mcap": write_log_mcap}
+_ADDED = frozenset({"seed", "disturbance"})  # columns NULL in runs stored before they existed
 
 logger = logging.getLogger(__name__)
 
@@ -107,6 +112,8 @@ class Run(Job):
     robot: RobotSpec = RobotSpec()
     params: ControllerParams = ControllerParams()
     velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S
+    disturbance: DisturbanceProfile = DisturbanceProfile()
+    seed: int = 0
     paused: bool = False
     played_s: float = 0.0  # simulated time played before `anchor`
     anchor: float | None = None  # monotonic time the playback last started; None when held
@@ -132,6 +139,8 @@ class Run(Job):
             params=self.params,
             velocity_window_s=self.velocity_window_s,
             max_duration_s=max_duration_s,
+            disturbance=self.disturbance,
+            seed=self.seed,
         )
 
 
@@ -144,7 +153,8 @@ def _merge_poses(last: RunEvent, new: RunEvent) -> RunEvent | None:
     if not (last.pose and new.pose and last.job_id == new.job_id):
         return None
     trail = np.concatenate([last.pose.trail_xy_mm, new.pose.trail_xy_mm])
-    return replace(new, pose=replace(new.pose, trail_xy_mm=trail))
+    true_trail = np.concatenate([last.pose.true_trail_xy_mm, new.pose.true_trail_xy_mm])
+    return replace(new, pose=replace(new.pose, trail_xy_mm=trail, true_trail_xy_mm=true_trail))
 
 
 class RunManager(JobManager[Run, RunEvent, RunRecord]):
@@ -162,10 +172,12 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         queue_size: int = 64,
         publish_hz: float = 60.0,
         max_run_duration_s: float = 900.0,
+        log_limits: LogLimits | None = None,
     ) -> None:
         super().__init__(
             storage, queue_size=queue_size, pools={BATCH: workers, REALTIME: 1}, merge=_merge_poses
         )
+        self._log_limits = log_limits
         self._frame_s = 1.0 / publish_hz
         self._max_run_duration_s = max_run_duration_s
 
@@ -182,6 +194,8 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         realtime: bool = False,
         speed: float = 1.0,
         source: str = "api",
+        disturbance=None,
+        seed: int = 0,
         obstacle_map: ObstacleMap | None = None,
     ) -> RunRecord:
         """Validate and queue a run; returns its record (status `queued`).
@@ -194,10 +208,15 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             velocity_window_s: trailing window of the measured linear velocity [s].
             realtime: play back at `speed` × real time (1-100) instead of as fast as possible.
             source: "api" or "gui".
+            disturbance: a profile name (`ideal`, `experiment`), a mapping of its fields or a
+                DisturbanceProfile (`app.disturbance_input`); None is `ideal`.
+            seed: the run's seed, an int in [0, 2^63 - 1].
             obstacle_map: the platform the run is on, kept with the record (its scenario and
                 MCAP log show it; the simulation does not use it).
         """
         check_source(source)
+        profile = resolve_disturbance(disturbance)
+        seed = validate_seed(seed)
         speed = require_finite("speed", speed)
         require(
             MIN_SPEED <= speed <= MAX_SPEED,
@@ -209,6 +228,8 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         check_duration(points, pose, ctrl.v_r_mm_s, self._max_run_duration_s)
         window_s = require_finite("velocity_window_s", velocity_window_s)
         validate_run_inputs(points, pose, robot, ctrl, window_s)
+        if self._log_limits is not None:
+            self._log_limits.check(timeout_s(points, pose, ctrl.v_r_mm_s), robot.dt_s)
         run = Run(
             id=str(uuid.uuid4()),
             pool=REALTIME if realtime else BATCH,
@@ -219,6 +240,8 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             robot=robot,
             params=ctrl,
             velocity_window_s=window_s,
+            disturbance=profile,
+            seed=seed,
         )
         row = {
             "id": run.id,
@@ -231,6 +254,8 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             "start_pose": list(pose),
             "params": {**asdict(ctrl), **asdict(robot)},
             "velocity_window_s": window_s,
+            "disturbance": asdict(profile),
+            "seed": seed,
             "map": None if obstacle_map is None else obstacle_map.as_dict(),
         }
         return self._enqueue(run, row)
@@ -247,6 +272,9 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             velocity_window_s=record.velocity_window_s,
             trace=self._storage.load_trace(run_id),
             metrics=record.metrics or {},
+            disturbance=get_disturbance(record.disturbance),
+            seed=record.seed,
+            drawn=record.drawn,
         )
 
     def live(self, run_id: str) -> tuple[SimulationResult, float]:
@@ -350,7 +378,11 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             if row["log_rows"] is not None
             else None
         )
-        return {**row, "url": url, "logs": logs, "progress": progress}
+        public = {**row, "url": url, "logs": logs, "progress": progress}
+        # Runs stored before disturbances existed were ideal runs of seed 0 (the defaults).
+        return {
+            key: value for key, value in public.items() if value is not None or key not in _ADDED
+        }
 
     # The player ----------------------------------------------------------------------------
 
@@ -407,7 +439,11 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         fields = {}
         try:
             self._storage.save_trace(run.id, result.trace)
-            fields = {"metrics": result.metrics, "log_rows": len(result.trace)}
+            fields = {
+                "metrics": result.metrics,
+                "log_rows": len(result.trace),
+                "drawn": result.drawn_values,
+            }
         except OSError as exc:
             logger.exception("run %s: cannot write its log", run.id)
             status, error = JobStatus.FAILED, f"cannot write the log: {exc}"

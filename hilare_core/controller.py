@@ -8,7 +8,24 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numba import njit
 
-from hilare_core.errors import require, require_finite
+from hilare_core.errors import require, require_finite, require_within
+
+# Physically meaningful ranges (README, "Parameters"): gains up to 20 x Table 2's search range
+# (0-5), beyond which every command saturates at a 1 mm error; speeds up to 10 m/s and turn
+# rates up to 100 rad/s, far past any stepper-driven lab robot (the e-puck: 130 mm/s); d_T up
+# to 10 m, a platform's size.
+CONTROLLER_RANGES: dict[str, tuple[float, float]] = {
+    "k1": (0.0, 100.0),
+    "k2": (0.0, 100.0),
+    "k3": (0.0, 100.0),
+    "v_r_mm_s": (0.0, 10_000.0),
+    "omega_r_rad_s": (-100.0, 100.0),
+    "v_min_mm_s": (-10_000.0, 10_000.0),
+    "v_max_mm_s": (-10_000.0, 10_000.0),
+    "omega_min_rad_s": (0.0, 100.0),
+    "omega_max_rad_s": (0.0, 100.0),
+    "d_t_mm": (0.0, 10_000.0),
+}
 
 
 @dataclass(frozen=True)
@@ -61,6 +78,7 @@ class ControllerParams:
             "omega_min_rad_s",
             f"must be <= omega_max_rad_s ({self.omega_max_rad_s}), got {self.omega_min_rad_s}",
         )
+        require_within(CONTROLLER_RANGES, self)
 
     def as_array(self) -> np.ndarray:
         """The fields in declaration order, as the kernel takes them."""
@@ -68,6 +86,16 @@ class ControllerParams:
 
 
 CONTROLLER_FIELDS = tuple(ControllerParams.__dataclass_fields__)
+
+
+@njit(cache=True)
+def robot_frame(
+    x_mm: float, y_mm: float, cos_theta: float, sin_theta: float, x_p_mm: float, y_p_mm: float
+) -> tuple[float, float]:
+    """(x_e, y_e) [mm]: the point p in the frame of the robot at (x, y) heading θ; Eq. (5)."""
+    dx = x_p_mm - x_mm
+    dy = y_p_mm - y_mm
+    return cos_theta * dx + sin_theta * dy, -sin_theta * dx + cos_theta * dy
 
 
 @njit(cache=True)
@@ -81,10 +109,9 @@ def posture_error(
     is computed; θ_e = atan2(sin θ_e, cos θ_e) lies in [-π, π]. d must be > 0 (Eq. 8 switches
     the waypoint before the robot reaches it).
     """
+    x_e, y_e = robot_frame(x_mm, y_mm, cos_theta, sin_theta, x_wk_mm, y_wk_mm)
     dx = x_wk_mm - x_mm
     dy = y_wk_mm - y_mm
-    x_e = cos_theta * dx + sin_theta * dy
-    y_e = -sin_theta * dx + cos_theta * dy
     distance = math.sqrt(dx * dx + dy * dy)
     return x_e, y_e, x_e / distance, y_e / distance
 

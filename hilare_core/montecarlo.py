@@ -16,6 +16,7 @@ import numpy as np
 from scipy import stats
 
 from hilare_core.controller import ControllerParams
+from hilare_core.controllers import Controller
 from hilare_core.disturbance import DisturbanceProfile, get_disturbance, run_seeds, validate_seed
 from hilare_core.errors import require
 from hilare_core.metrics import METRIC_KEYS
@@ -105,6 +106,8 @@ def run_monte_carlo(
     chunk_runs: int = DEFAULT_CHUNK_RUNS,
     on_progress: Callable[[MonteCarloProgress], None] | None = None,
     cancel: threading.Event | None = None,
+    controller: Controller | None = None,
+    executor=None,
 ) -> MonteCarloResult:
     """Run `runs` disturbed runs of params on the waypoints, `chunk_runs` per batched call.
 
@@ -113,6 +116,9 @@ def run_monte_carlo(
         disturbance: the profile, as `simulate` takes it; default `experiment`.
         runs: number of runs, 1..MAX_RUNS; seed: the experiment's seed.
         on_progress: called after every chunk; cancel: checked before every chunk.
+        controller: the control law; default Kanayama's Eq. (7).
+        executor: where the chunks run (`hilare_core.executor`, e.g. a Dask cluster); default
+            this process. The results are the same everywhere.
     """
     profile = get_disturbance(disturbance)
     seed = validate_seed(seed)
@@ -140,6 +146,8 @@ def run_monte_carlo(
             velocity_window_s=velocity_window_s,
             disturbance=profile,
             seeds=chunk,
+            controllers=controller,
+            executor=executor,
         )
         metrics.extend(batch.metrics(i) for i in range(len(chunk)))
         drawn.extend(batch.drawn_values(i) for i in range(len(chunk)))

@@ -1,12 +1,12 @@
 """Scenario files: a whole setup as one JSON document (docs/scenarios.md).
 
 A scenario holds the path (waypoints, start pose), the platform (bounds, obstacles), the robot
-and controller parameters, the disturbance profile and seed, and the velocity window, under a
-`format_version`. Every key but
+and controller parameters, the control law, the disturbance profile and seed, and the velocity
+window, under a `format_version`. Every key but
 `format_version` and `waypoints` is optional and defaults to what `hilare simulate` uses; an
 unknown key or field, or a newer format version, is an InputError naming it.
 
-To add a key (e.g. a controller name): give Scenario a field with a
+To add a key: give Scenario a field with a
 default, parse it in `_KEYS` / `parse_scenario` and write it in `scenario_document`. Files
 without the key keep loading, so the format version stays 1 while the new key is optional.
 """
@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from hilare_core.controller import ControllerParams
+from hilare_core.controllers import Controller, controller_spec
 from hilare_core.disturbance import (
     PROFILES,
     DisturbanceProfile,
@@ -45,6 +46,7 @@ _KEYS = (
     "waypoints",
     "start_pose",
     "params",
+    "controller",
     "robot",
     "disturbance",
     "seed",
@@ -62,6 +64,7 @@ class Scenario:
         map: the platform's bounds and obstacles [mm], or None (the default platform, no
             obstacles).
         params: controller gains and limits; robot: the robot (Table 1).
+        controller: the control law and its own parameters (Kanayama's by default).
         disturbance: the error sources of the run (`ideal` by default); seed: its seed.
         velocity_window_s: trailing window of the measured linear velocity [s].
         name, description: free text.
@@ -71,6 +74,7 @@ class Scenario:
     start_pose: tuple[float, float, float] | None = None
     map: ObstacleMap | None = None
     params: ControllerParams = field(default_factory=ControllerParams)
+    controller: Controller = field(default_factory=Controller)
     robot: RobotSpec = field(default_factory=RobotSpec)
     disturbance: DisturbanceProfile = field(default_factory=DisturbanceProfile)
     seed: int = 0
@@ -104,6 +108,7 @@ class Scenario:
             velocity_window_s=self.velocity_window_s,
             disturbance=self.disturbance,
             seed=self.seed,
+            controller=self.controller,
         )
 
     @classmethod
@@ -121,6 +126,7 @@ class Scenario:
             start_pose=result.start_pose,
             map=obstacle_map,
             params=result.params,
+            controller=result.controller,
             robot=result.robot,
             disturbance=result.disturbance,
             seed=result.seed,
@@ -153,6 +159,7 @@ def parse_scenario(data, prefix: str = "") -> Scenario:
         start_pose=None if pose is None else validate_start_pose(pose, f"{dot}start_pose"),
         map=obstacle_map,
         params=_parse_fields(data.get("params", {}), ControllerParams(), f"{dot}params"),
+        controller=_parse_controller(data.get("controller", "kanayama"), f"{dot}controller"),
         robot=_parse_fields(data.get("robot", {}), RobotSpec(), f"{dot}robot"),
         disturbance=_parse_disturbance(data.get("disturbance", "ideal"), f"{dot}disturbance"),
         seed=validate_seed(data.get("seed", 0), f"{dot}seed"),
@@ -191,6 +198,23 @@ def _parse_fields(values, default, name: str):
         raise InputError(f"{name}.{exc.field}", exc.rule) from None
 
 
+def _parse_controller(value, name: str) -> Controller:
+    """{"name": law, parameter: value, ...} (or just the law's name) as a Controller."""
+    if isinstance(value, str):
+        value = {"name": value}
+    require(isinstance(value, dict), name, 'must be {"name": law, parameter: value, ...}')
+    values = dict(value)
+    law = values.pop("name", None)
+    require(isinstance(law, str), f"{name}.name", f"is required, a law's name, got {law!r}")
+    controller_spec(law, f"{name}.name")
+    for key, number in values.items():
+        require_finite(f"{name}.{key}", number)
+    try:
+        return Controller(law, values)
+    except InputError as exc:
+        raise InputError(f"{name}.{exc.field}", exc.rule) from None
+
+
 def _parse_disturbance(value, name: str) -> DisturbanceProfile:
     """A profile by name or as an object of its fields (a scenario never names a file)."""
     if isinstance(value, dict):
@@ -218,6 +242,7 @@ def scenario_document(scenario: Scenario) -> dict:
     if scenario.start_pose is not None:
         document["start_pose"] = list(scenario.start_pose)
     document["params"] = asdict(scenario.params)
+    document["controller"] = {"name": scenario.controller.name, **scenario.controller.values}
     document["robot"] = asdict(scenario.robot)
     document["disturbance"] = asdict(scenario.disturbance)
     document["seed"] = scenario.seed

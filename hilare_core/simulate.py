@@ -15,6 +15,16 @@ from numba import njit, prange
 
 from hilare_core.constraints import limit_angular, limit_linear, limit_motor
 from hilare_core.controller import ControllerParams, kanayama, posture_error, within_transition
+from hilare_core.controllers import Controller, controller_from_row
+from hilare_core.controllers.ids import (
+    KANAYAMA_ID,
+    PURE_PURSUIT_ID,
+    REGULATED_PURE_PURSUIT_ID,
+    TURN_THEN_GO_ID,
+)
+from hilare_core.controllers.pure_pursuit import pure_pursuit
+from hilare_core.controllers.regulated import regulated_pure_pursuit
+from hilare_core.controllers.turn_then_go import turn_then_go
 from hilare_core.disturbance import (
     DRAWN_FIELDS,
     DisturbanceProfile,
@@ -85,15 +95,18 @@ def rotate(cos_theta: float, sin_theta: float, turn_rad: float) -> tuple[float, 
 
 
 @njit(cache=True)
-def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace, disturbance, seed):
+def _kernel(
+    waypoints, start_pose, robot, ctrl, law, window_ticks, max_ticks, trace, disturbance, seed
+):
     """One run. Returns (trace rows, summary vector, arrival time per waypoint, drawn values).
 
     trace: a (max_ticks, 15) buffer the rows are written to, or a (0, 15) array for no trace
     (allocated by the caller: numpy maps large buffers in huge pages, numba would not).
 
     robot: [w_T, d_w, β, Δt, a, ticks per control cycle, ticks per second];
-    ctrl: ControllerParams.as_array(). Times are tick / (ticks per second), so 1 ms ticks give
-    times without rounding noise.
+    ctrl: ControllerParams.as_array(); law: Controller.as_array(), the control law (see
+    docs/controllers.md). Times are tick / (ticks per second), so 1 ms ticks give times
+    without rounding noise.
 
     disturbance: DisturbanceProfile.as_array(); seed: the run's seed (int64 >= 0). The
     controller sees only the estimate (x, y, θ) of Eq. (31); the true pose (tx, ty, tθ) moves
@@ -199,16 +212,34 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace, 
         k_before = k
         if until_control == 0:
             until_control = control_every
-            while k < n_wp and within_transition(x, y, waypoints[k, 0], waypoints[k, 1], d_t):
+            # turn_then_go hands over intermediate waypoints at its own distance law[4].
+            d_switch = law[4] if law[0] == TURN_THEN_GO_ID else d_t
+            while k < n_wp and within_transition(
+                x, y, waypoints[k, 0], waypoints[k, 1], d_t if k == n_wp - 1 else d_switch
+            ):
                 arrivals[k] = tick / rate
                 k += 1
             if k == n_wp:
                 reached = True
                 break
-            x_e, y_e, cos_e, sin_e = posture_error(
-                x, y, cos_t, sin_t, waypoints[k, 0], waypoints[k, 1]
-            )
-            v_c, omega_c = kanayama(x_e, y_e, cos_e, sin_e, v_r, omega_r, k1, k2, k3)
+            if law[0] == KANAYAMA_ID:
+                x_e, y_e, cos_e, sin_e = posture_error(
+                    x, y, cos_t, sin_t, waypoints[k, 0], waypoints[k, 1]
+                )
+                v_c, omega_c = kanayama(x_e, y_e, cos_e, sin_e, v_r, omega_r, k1, k2, k3)
+            elif law[0] == PURE_PURSUIT_ID:
+                v_c, omega_c = pure_pursuit(
+                    x, y, cos_t, sin_t, waypoints, k, seg_ux, seg_uy, seg_len, v_r, law[1]
+                )
+            elif law[0] == REGULATED_PURE_PURSUIT_ID:
+                v_c, omega_c = regulated_pure_pursuit(
+                    x, y, cos_t, sin_t, waypoints, k, seg_ux, seg_uy, seg_len, v_r, v_cmd, law
+                )
+            else:  # turn_then_go: [id, tolerance, k_turn, k_head, switch, cos(tolerance)]
+                _, _, cos_e, sin_e = posture_error(
+                    x, y, cos_t, sin_t, waypoints[k, 0], waypoints[k, 1]
+                )
+                v_c, omega_c = turn_then_go(cos_e, sin_e, v_r, law[5], law[2], law[3])
             v_im = limit_linear(v_c, v_min, v_max)
             omega_im = limit_angular(omega_c, omega_min, omega_max)
             v_cmd, omega_cmd = limit_motor(v_im, omega_im, w_t, a_max)
@@ -362,9 +393,10 @@ def _kernel(waypoints, start_pose, robot, ctrl, window_ticks, max_ticks, trace, 
 
 @njit(cache=True, parallel=True)
 def _kernel_batch(
-    waypoints, start_pose, robot, ctrl_sets, window_ticks, max_ticks, disturbance, seeds
+    waypoints, start_pose, robot, ctrl_sets, law_sets, window_ticks, max_ticks, disturbance, seeds
 ):
-    """Runs row i of ctrl_sets with seed seeds[i] for at most max_ticks[i] ticks on one path.
+    """Runs row i of ctrl_sets with law row i of law_sets and seed seeds[i] for at most
+    max_ticks[i] ticks on one path.
 
     Returns (summaries (N, S), arrivals (N, n), drawn (N, len(DRAWN_FIELDS))).
     """
@@ -379,6 +411,7 @@ def _kernel_batch(
             start_pose,
             robot,
             ctrl_sets[i],
+            law_sets[i],
             window_ticks,
             max_ticks[i],
             no_trace,
@@ -424,6 +457,8 @@ class SimulationResult:
     def true_start_pose(self) -> tuple[float, float, float]:
         """The pose the robot really started from (the start pose in ideal runs)."""
         return tuple(self.drawn_values[name] for name in DRAWN_FIELDS[:3])
+
+    controller: Controller = Controller()
 
     def column(self, name: str) -> np.ndarray:
         """One trace column by its name in TRACE_COLUMNS."""
@@ -497,6 +532,7 @@ def kernel_arguments(
     max_duration_s: float | None = None,
     disturbance=None,
     seed: int = 0,
+    controller: Controller | None = None,
 ) -> dict:
     """Keyword arguments of the single-run kernel `_kernel` (`validate_run_inputs`), with a
     trace buffer.
@@ -513,6 +549,7 @@ def kernel_arguments(
         "start_pose": np.array(inputs.start_pose),
         "robot": _robot_array(robot),
         "ctrl": params.as_array(),
+        "law": (controller or Controller()).as_array(),
         "window_ticks": inputs.window_ticks,
         "max_ticks": inputs.max_ticks,
         "trace": np.empty((inputs.max_ticks, _N_COLUMNS)),
@@ -531,24 +568,35 @@ def simulate(
     max_duration_s: float | None = None,
     disturbance=None,
     seed: int = 0,
+    controller: Controller | None = None,
 ) -> SimulationResult:
     """Track the waypoints from start_pose (default: waypoint 0 facing waypoint 1).
 
     Args:
         waypoints: (n, 2) waypoints [mm]; waypoint 0 is the start.
         start_pose: (x [mm], y [mm], θ [rad]) the robot believes it starts from.
-        robot, params: robot and controller; default the paper's (Table 1, optimized set).
+        robot, params: robot and controller fields; default the paper's (Table 1, optimized set).
         velocity_window_s: trailing window of the measured linear velocity [s].
         max_duration_s: stop after this time [s]; default `timeout_s`.
         disturbance: a DisturbanceProfile, a profile name, a JSON file or a mapping of its
             fields; default `ideal`.
         seed: the run's seed, an int in [0, 2^63 - 1].
+        controller: the control law; default Kanayama's Eq. (7).
     """
     robot = robot or RobotSpec()
     params = params or ControllerParams()
+    controller = controller or Controller()
     profile = get_disturbance(disturbance)
     args = kernel_arguments(
-        waypoints, start_pose, robot, params, velocity_window_s, max_duration_s, profile, seed
+        waypoints,
+        start_pose,
+        robot,
+        params,
+        velocity_window_s,
+        max_duration_s,
+        profile,
+        seed,
+        controller,
     )
     trace, summary, arrivals, drawn = _kernel(**args)
     x, y, theta = args["start_pose"]
@@ -563,6 +611,7 @@ def simulate(
         disturbance=profile,
         seed=args["seed"],
         drawn=drawn_dict(drawn),
+        controller=controller,
     )
 
 
@@ -575,6 +624,8 @@ def simulate_batch(
     velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S,
     disturbance=None,
     seeds=None,
+    controllers=None,
+    executor=None,
 ) -> BatchResult:
     """Run many controller parameter sets on one path in parallel; metrics only.
 
@@ -585,6 +636,9 @@ def simulate_batch(
         disturbance: one profile for every run, as `simulate` takes it; default `ideal`.
         seeds: run i's seed (N ints); default 0 for every run. Row i equals
             `simulate(..., params=param_sets[i], disturbance=disturbance, seed=seeds[i])`.
+        controllers: the control law of every row (a Controller, default Kanayama), or one per
+            row (a sequence of Controller, or an (N, LAW_SIZE) array of law rows, validated).
+        executor: where the rows run (`hilare_core.executor`); default this process.
     """
     robot = robot or RobotSpec()
     sets = [p if isinstance(p, ControllerParams) else ControllerParams(*p) for p in param_sets]
@@ -597,19 +651,38 @@ def simulate_batch(
         f"needs one seed per parameter set ({len(sets)}), got {len(seeds)}",
     )
     seed_array = np.array([validate_seed(s, f"seeds[{i}]") for i, s in enumerate(seeds)])
+    laws = _law_rows(controllers, len(sets))
     inputs = validate_run_inputs(waypoints, start_pose, robot, sets[0], velocity_window_s)
     points, pose = inputs.waypoints, inputs.start_pose
     ticks = [max_ticks(timeout_s(points, pose, p.v_r_mm_s), robot) for p in sets]
-    summaries, arrivals, drawn = _kernel_batch(
-        points,
-        np.array(pose),
-        _robot_array(robot),
-        np.array([p.as_array() for p in sets]),
-        inputs.window_ticks,
-        np.array(ticks, dtype=np.int64),
-        get_disturbance(disturbance).as_array(),
-        seed_array.astype(np.int64),
-    )
+    batch_args = {
+        "waypoints": points,
+        "start_pose": np.array(pose),
+        "robot": _robot_array(robot),
+        "ctrl_sets": np.array([p.as_array() for p in sets]),
+        "law_sets": laws,
+        "window_ticks": inputs.window_ticks,
+        "max_ticks": np.array(ticks, dtype=np.int64),
+        "disturbance": get_disturbance(disturbance).as_array(),
+        "seeds": seed_array.astype(np.int64),
+    }
+    if executor is None:
+        summaries, arrivals, drawn = _kernel_batch(**batch_args)
+    else:
+        summaries, arrivals, drawn = executor.run_batch(batch_args)
     return BatchResult(
         waypoints=points, summaries=summaries, arrivals_s=arrivals, drawn=drawn, seeds=seed_array
     )
+
+
+def _law_rows(controllers, n_sets: int) -> np.ndarray:
+    """(n_sets, LAW_SIZE) law rows from None, one Controller, or one per parameter set."""
+    if controllers is None or isinstance(controllers, Controller):
+        return np.tile((controllers or Controller()).as_array(), (n_sets, 1))
+    rows = [c if isinstance(c, Controller) else controller_from_row(c) for c in controllers]
+    require(
+        len(rows) == n_sets,
+        "controllers",
+        f"needs one controller per parameter set ({n_sets}), got {len(rows)}",
+    )
+    return np.array([c.as_array() for c in rows])

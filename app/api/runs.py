@@ -8,11 +8,12 @@ from typing import Any
 
 from fastapi import APIRouter, Depends, Query, Response
 from fastapi.responses import FileResponse
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictFloat, StrictInt
 
 from app.api import run_manager
 from app.api.models import JobCreated, PathSpec
 from app.errors import ERROR_RESPONSES
+from app.limits import MAX_OFFSET
 from app.records import RunRecord, RunSummary
 from app.runs import MAX_SPEED, MIN_SPEED, RunManager
 from hilare_core.compare import compare_metrics
@@ -40,6 +41,8 @@ class RunRequest(PathSpec):
                     "realtime": True,
                     "speed": 10,
                 },
+                {"preset": "rectangle", "disturbance": "experiment", "seed": 7},
+                {"preset": "so", "disturbance": {"slip_sigma": 0.05}, "seed": 1},
             ]
         },
     )
@@ -57,10 +60,16 @@ class RunRequest(PathSpec):
         description="× real time for realtime runs",
         json_schema_extra={"minimum": MIN_SPEED, "maximum": MAX_SPEED},
     )
+    disturbance: str | dict[str, Any] | None = Field(
+        None,
+        description="the robot's errors: a profile name (`ideal`, `experiment`) or an object of "
+        "its fields (missing ones 0), as `hilare simulate --disturbance`; default `ideal`",
+    )
+    seed: StrictInt = Field(0, description="the run's seed, 0 ... 2^63 - 1")
     scenario: dict[str, Any] | None = Field(
         None,
         description="a scenario document (docs/scenarios.md) instead of waypoints, preset, "
-        "start_pose, params and velocity_window_s",
+        "start_pose, params, velocity_window_s, disturbance and seed",
     )
 
     def run_inputs(self) -> dict[str, Any]:
@@ -72,27 +81,33 @@ class RunRequest(PathSpec):
                 "start_pose": self.start_pose,
                 "params": self.params,
                 "velocity_window_s": self.velocity_window_s,
+                "disturbance": self.disturbance,
+                "seed": self.seed,
             }
         clash = sorted(_SCENARIO_EXCLUDES & self.model_fields_set)
         if clash:
             raise InputError(clash[0], "give either a scenario or this field, not both")
         scenario = parse_scenario(self.scenario, "scenario")
         require(
-            scenario.disturbance.is_ideal,
-            "scenario.disturbance",
-            "the app runs ideal scenarios only; run a disturbed one with hilare simulate",
+            scenario.controller.name == "kanayama",
+            "scenario.controller",
+            "the app runs Kanayama's controller; run another with hilare simulate",
         )
         return {
             "waypoints": scenario.waypoints,
             "start_pose": scenario.resolved_start_pose(),
             "params": {**asdict(scenario.params), **asdict(scenario.robot)},
             "velocity_window_s": scenario.velocity_window_s,
+            "disturbance": scenario.disturbance,
+            "seed": scenario.seed,
             "obstacle_map": scenario.map,
         }
 
 
 # Fields a scenario replaces.
-_SCENARIO_EXCLUDES = frozenset({"waypoints", "preset", "start_pose", "params", "velocity_window_s"})
+_SCENARIO_EXCLUDES = frozenset(
+    {"waypoints", "preset", "start_pose", "params", "velocity_window_s", "disturbance", "seed"}
+)
 
 
 class RunList(BaseModel):
@@ -114,7 +129,7 @@ _CONTROL_RESPONSES: dict[int | str, dict[str, Any]] = {
     "",
     status_code=201,
     response_model=JobCreated,
-    responses={422: ERROR_RESPONSES[422], 409: ERROR_RESPONSES[409], 429: ERROR_RESPONSES[429]},
+    responses={code: ERROR_RESPONSES[code] for code in (409, 422, 429, 507)},
     summary="Submit a run",
 )
 def submit_run(request: RunRequest, response: Response, runs: RunManager = Manager) -> RunRecord:
@@ -132,7 +147,7 @@ def submit_run(request: RunRequest, response: Response, runs: RunManager = Manag
 @router.get("", response_model=RunList, summary="List runs, newest first")
 def list_runs(
     limit: int = Query(50, ge=1, le=500),
-    offset: int = Query(0, ge=0),
+    offset: int = Query(0, ge=0, le=MAX_OFFSET),
     runs: RunManager = Manager,
 ) -> dict:
     """A page of run summaries (no inputs) and the total number of runs."""

@@ -22,7 +22,7 @@ from app.jobs import ACTIVE_STATUSES, FINAL_STATUSES
 from app.playback import Pose
 from app.records import RunRecord
 from app.runs import RunEvent, RunManager
-from app.scene.layers import SceneLayers
+from app.scene.layers import TRUE_TRAIL_COLOR, SceneLayers
 from app.scene.live import LivePlayback
 
 logger = logging.getLogger(__name__)
@@ -83,6 +83,7 @@ class Publisher:
             if not held:
                 playback = self._playback
                 playback.trail.mark_all_dirty()
+                playback.true_trail.mark_all_dirty()
                 playback.pose_dirty = playback.pose is not None
                 self._target_index = None
         self._wake.set()
@@ -176,7 +177,7 @@ class Publisher:
         if pose is None or record is None:
             return
         with self._layers.server.atomic():
-            self._layers.place_robot(pose.x_mm, pose.y_mm, pose.theta_rad)
+            self._layers.place_robot(*pose.robot_pose())  # a disturbed run's true pose
             if pose.waypoint_index != self._target_index:
                 self._target_index = pose.waypoint_index
                 waypoints = record.waypoints
@@ -184,7 +185,12 @@ class Publisher:
 
     def _publish_trail(self) -> None:
         with self._lock:
-            chunks = [] if self._held else self._playback.trail.take_dirty()
-        if chunks:
+            if self._held:
+                chunks, true_chunks = [], []
+            else:
+                chunks = self._playback.trail.take_dirty()
+                true_chunks = self._playback.true_trail.take_dirty()
+        if chunks or true_chunks:
             with self._layers.server.atomic():
                 self._layers.draw_trail_chunks(chunks)
+                self._layers.draw_trail_chunks(true_chunks, "/run/true_trail", TRUE_TRAIL_COLOR)

@@ -20,6 +20,7 @@ from collections.abc import Iterator
 
 import viser
 
+from app.experiments import ExperimentManager
 from app.runs import RunManager
 from app.scene import geometry
 from app.scene.layers import SceneLayers
@@ -31,6 +32,7 @@ from app.scene.panels.files import FilesPanel
 from app.scene.panels.gains import GainsPanel
 from app.scene.panels.past_runs import PastRunsPanel
 from app.scene.panels.path import PathPanel
+from app.scene.panels.realism import RealismPanel
 from app.scene.panels.replay import ReplayPanel
 from app.scene.panels.run import RunPanel
 from app.scene.panels.tune import TunePanel
@@ -41,15 +43,9 @@ from hilare_core.errors import InputError
 PANEL_WIDTH_PX = 290
 # The control panel's tabs, in order.
 PANELS: tuple[type[Panel], ...] = (
-    PathPanel,
-    RunPanel,
-    GainsPanel,
-    TunePanel,
-    PastRunsPanel,
-    ReplayPanel,
-    CompareRunsPanel,
-    FilesPanel,
-)
+    PathPanel, RunPanel, RealismPanel, GainsPanel, TunePanel, PastRunsPanel, ReplayPanel,
+    CompareRunsPanel, FilesPanel,
+)  # fmt: skip
 
 
 @contextlib.contextmanager
@@ -72,8 +68,10 @@ class ViserScene:
         port: int = 0,
         publish_hz: float = 60.0,
         panels: tuple[type[Panel], ...] = PANELS,
+        experiments: ExperimentManager | None = None,
     ) -> None:
         self.model = model
+        self.experiments = experiments
         self.runs = runs
         self.tuner = tuner
         self._requested_port = port
@@ -108,7 +106,15 @@ class ViserScene:
             publish_hz=self._publish_hz,
             drawn_waypoints=lambda: [list(p) for p in self.model.snapshot().waypoints],
         )
-        ctx = PanelContext(server, self.model, self.runs, self.tuner, layers, self.publisher)
+        ctx = PanelContext(
+            server,
+            self.model,
+            self.runs,
+            self.tuner,
+            layers,
+            self.publisher,
+            experiments=self.experiments,
+        )
         self.panels = build_panels(ctx, self._panel_kinds)
         layers.draw_static()
         server.scene.on_click()(self._on_scene_click)  # type: ignore[arg-type]  # async is fine

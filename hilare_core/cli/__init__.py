@@ -16,7 +16,17 @@ from hilare_core import __version__
 from hilare_core.errors import InputError
 
 # Subcommand modules of this package, in the order `hilare --help` lists them.
-SUBCOMMANDS = ("simulate", "montecarlo", "evaluate", "presets", "plan", "tune", "text", "svg")
+SUBCOMMANDS = (
+    "simulate",
+    "montecarlo",
+    "compare",
+    "evaluate",
+    "presets",
+    "plan",
+    "tune",
+    "text",
+    "svg",
+)
 
 
 class UsageError(Exception):

@@ -17,6 +17,7 @@ from pymoo.termination.max_eval import MaximumFunctionCallTermination
 from pymoo.util.archive import RandomTruncation
 
 from hilare_core.controller import ControllerParams
+from hilare_core.controllers import Controller
 from hilare_core.errors import require
 from hilare_core.tuning.mopso import MOPSO
 from hilare_core.tuning.problem import UNREACHED_PENALTY, VELOCITY_METRICS, TuningProblem
@@ -90,6 +91,8 @@ class TuningResult:
         paths: the tuning paths as {"waypoints": [[x, y], ...], "start_pose": [x, y, θ]}.
         robust: for a disturbed tuning, {"disturbance": {profile fields}, "monte_carlo": K,
             "seeds": the K run seeds}; None for the ideal model.
+        controller: the control law tuned; front points' "params" are its tuned fields
+            (`ControllerSpec.tuned`).
     """
 
     front: list[dict]
@@ -101,11 +104,13 @@ class TuningResult:
     evaluations: int
     paths: list[dict]
     robust: dict | None = None
+    controller: str = "kanayama"
 
     def as_dict(self) -> dict:
-        """The front.json document of `hilare tune --out` (`robust` only for a disturbed
-        tuning)."""
-        return {
+        """The front.json document of `hilare tune --out`: `robust` only for a disturbed tuning,
+        "controller" left out for Kanayama's law, as in the files written before there were
+        other laws."""
+        document = {
             "front": self.front,
             "algorithm": self.algorithm,
             "seed": self.seed,
@@ -115,6 +120,9 @@ class TuningResult:
             "reference_point": self.reference_point,
             **({} if self.robust is None else {"robust": self.robust}),
         }
+        if self.controller != "kanayama":
+            document["controller"] = self.controller
+        return document
 
 
 def reference_point(problem: TuningProblem) -> np.ndarray:
@@ -150,6 +158,7 @@ def evaluate_params(
     disturbance=None,
     monte_carlo: int = 1,
     seed: int = 0,
+    controller: Controller | None = None,
 ) -> dict | None:
     """One parameter set scored as the tuning scores it (e.g. the paper's set, marked in the
     front plot like Fig. 6): a front-style point, or None if it misses the goal on a path."""
@@ -161,9 +170,10 @@ def evaluate_params(
         disturbance=disturbance,
         monte_carlo=monte_carlo,
         seed=seed,
+        controller=controller,
     )
     x = problem.decision_vector(params)
-    F = problem.objectives(problem.controller_matrix(x))
+    F = problem.objectives(problem.controller_matrix(x), problem.law_matrix(x))
     return None if F[0, 0] >= UNREACHED_PENALTY else problem.point(x, F[0])
 
 
@@ -189,6 +199,9 @@ def validate_tuning(
     velocity_metric: str = "avg_linear_velocity_error_mm_s",
     disturbance=None,
     monte_carlo: int = 1,
+    controller: str | Controller = "kanayama",
+    base: ControllerParams | None = None,
+    executor=None,
 ) -> TuningProblem:
     """The problem `run_tuning` would solve with these options, checked without simulating.
 
@@ -211,6 +224,9 @@ def validate_tuning(
         disturbance=disturbance,
         monte_carlo=monte_carlo,
         seed=seed,
+        base=base,
+        controller=controller,
+        executor=executor,
     )
 
 
@@ -228,8 +244,14 @@ def run_tuning(
     cancel: threading.Event | None = None,
     disturbance=None,
     monte_carlo: int = 1,
+    controller: str | Controller = "kanayama",
+    base: ControllerParams | None = None,
+    executor=None,
 ) -> TuningResult:
-    """Tune (k1, k2, k3, v_max, ω_max) for least cross-track and velocity error; paper §3.
+    """Tune a control law's fields for least cross-track and velocity error; paper §3.
+
+    For Kanayama's law (the default) the fields are (k1, k2, k3, v_max, ω_max) within Table 2's
+    ranges; for the others `ControllerSpec.tuned` within `ControllerSpec.tuning_bounds()`.
 
     Args:
         paths: (n, 2) waypoint arrays [mm]; objectives are means over them.
@@ -247,6 +269,9 @@ def run_tuning(
         disturbance, monte_carlo: robust tuning (see `TuningProblem`): every candidate's
             objectives are means over monte_carlo runs disturbed by the profile, with the same
             seeds (from `seed`) for every candidate. evaluations counts candidates.
+        controller: the law tuned (a name, or a Controller giving its untuned parameters).
+        base: the untuned controller fields (v_r, d_T, ...); default the paper's.
+        executor: where the simulations run (`hilare_core.executor`); same front everywhere.
 
     Raises:
         InputError: naming the field, for an unknown algorithm, evaluations < particles, bad
@@ -263,6 +288,9 @@ def run_tuning(
         velocity_metric=velocity_metric,
         disturbance=disturbance,
         monte_carlo=monte_carlo,
+        controller=controller,
+        base=base,
+        executor=executor,
     )
     particles, evaluations, seed = int(particles), int(evaluations), int(seed)
     ref = reference_point(problem)
@@ -302,4 +330,5 @@ def run_tuning(
             "monte_carlo": problem.monte_carlo,
             "seeds": problem.run_seeds,
         },
+        controller=problem.controller.name,
     )

@@ -6,13 +6,14 @@ from __future__ import annotations
 import csv
 import io
 import json
+from dataclasses import asdict
 
 import numpy as np
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 from hilare_core.cli import run as cli_run
-from hilare_core.presets import get_preset
+from hilare_core.disturbance import PROFILES
 
 
 def _csv_columns(text: str) -> dict[str, np.ndarray]:
@@ -93,9 +94,12 @@ def test_scenario_to_run_to_scenario(client, submit, wait_for_status, capsys, tm
         "start_pose": [90.0, 95.0, 0.1],
         "params": {"k2": 2.5, "v_r_mm_s": 35.0},
         "robot": {"track_width_mm": 54.0},
+        "disturbance": "experiment",
+        "seed": 7,
         "velocity_window_s": 0.1,
     }
     record = _done(client, submit, wait_for_status, scenario=scenario)
+    assert record["seed"] == 7 and record["disturbance"] == asdict(PROFILES["experiment"])
     assert record["waypoints"] == scenario["waypoints"]
     assert record["params"]["k2"] == 2.5 and record["params"]["track_width_mm"] == 54.0
     back = client.get(f"{record['url']}/scenario").json()
@@ -104,6 +108,7 @@ def test_scenario_to_run_to_scenario(client, submit, wait_for_status, capsys, tm
     assert back["params"]["k2"] == 2.5 and back["params"]["v_r_mm_s"] == 35.0
     assert back["params"]["k1"] == 0.0247  # the paper's, not given
     assert back["robot"]["track_width_mm"] == 54.0
+    assert back["seed"] == 7 and back["disturbance"] == asdict(PROFILES["experiment"])
     # The returned scenario makes the same run, and `hilare simulate --scenario` agrees.
     again = _done(client, submit, wait_for_status, scenario=back)
     assert again["metrics"] == record["metrics"]
@@ -121,7 +126,7 @@ def test_a_scenario_excludes_the_path_fields_and_errors_name_its_keys(client):
         "scenario.params.k9": {**ok, "params": {"k9": 1.0}},
         "scenario.format_version": {**ok, "format_version": 99},
         "scenario.colour": {**ok, "colour": "red"},
-        "scenario.disturbance": {**ok, "disturbance": "experiment"},
+        "scenario.controller": {**ok, "controller": {"name": "pure_pursuit"}},
     }
     for field, document in cases.items():
         response = client.post("/api/runs", json={"scenario": document})
@@ -188,19 +193,18 @@ def test_evaluate_equals_the_cli_for_the_same_file(client, capsys, tmp_path):
 
 
 def test_evaluate_of_a_runs_log_gives_the_runs_metrics(client, submit, wait_for_status):
-    record = _done(client, submit, wait_for_status, preset="step")
+    path, start = [[0.0, 0.0], [60.0, 0.0], [60.0, 30.0]], [0.0, -5.0, 0.2]
+    record = _done(client, submit, wait_for_status, waypoints=path, start_pose=start)
+    text = client.get(record["logs"]["csv"]).text
+    assert len(text) < 1_000_000  # under the server's body limit
     response = client.post(
-        "/api/evaluate",
-        json={
-            "trajectory_csv": client.get(record["logs"]["csv"]).text,
-            "preset": "step",
-            "start_pose": list(get_preset("step").start_pose),
-        },
+        "/api/evaluate", json={"trajectory_csv": text, "waypoints": path, "start_pose": start}
     )
     assert response.status_code == 200, response.text
     metrics = response.json()
     for key in ("avg_cross_track_error_mm", "max_cross_track_error_mm", "duration_s"):
         assert abs(metrics[key] - record["metrics"][key]) <= 1e-6 * abs(record["metrics"][key])
+    assert metrics["reached_goal"] is record["metrics"]["reached_goal"] is True
 
 
 def test_evaluate_errors_name_the_field(client):

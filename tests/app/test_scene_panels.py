@@ -26,7 +26,9 @@ def scene(client):
 
 def test_the_tabs_are_built_in_order(scene):
     titles = [panel.title for panel in scene.panels]
-    assert titles == ["Path", "Run", "Gains", "Tune", "Runs", "Replay", "Compare", "Files"]
+    assert titles == [
+        "Path", "Run", "Realism", "Gains", "Tune", "Runs", "Replay", "Compare", "Files",
+    ]  # fmt: skip
     assert scene.publisher is not None and scene.layers is not None
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from hilare_core.controller import ControllerParams
+from hilare_core.controllers import Controller
 from hilare_core.disturbance import DisturbanceProfile
 from hilare_core.errors import InputError
 from hilare_core.maps import parse_map
@@ -36,6 +37,7 @@ DOCUMENT = {
     "waypoints": [[100.0, 100.0], [400.0, 100.0], [400.0, 400.0]],
     "start_pose": [100.0, 110.0, 0.1],
     "params": {**ControllerParams().__dict__, "k1": 0.5, "v_max_mm_s": 60.0},
+    "controller": {"name": "pure_pursuit", "lookahead_mm": 60.0},
     "robot": {**RobotSpec().__dict__, "track_width_mm": 56.0},
     "disturbance": {**DisturbanceProfile().__dict__, "slip_sigma": 0.02, "camera_rate_hz": 25.0},
     "seed": 11,
@@ -54,6 +56,7 @@ def test_round_trip_scenario_run_scenario():
         velocity_window_s=0.1,
         disturbance=DisturbanceProfile(slip_sigma=0.02, camera_rate_hz=25.0),
         seed=11,
+        controller=Controller("pure_pursuit", {"lookahead_mm": 60.0}),
     )
     assert result.metrics == expected.metrics and result.metrics["reached_goal"]
     again = Scenario.from_result(result, scenario.map, scenario.name, scenario.description)
@@ -131,6 +134,14 @@ def _with(**changes):
         (_with(disturbance={"slip": 0.1}), "disturbance.slip", "unknown field"),
         (_with(disturbance={"slip_sigma": -0.1}), "disturbance.slip_sigma", "must be"),
         (_with(seed=-1), "seed", "must be in [0, 2^63 - 1]"),
+        (_with(controller="stanley"), "controller.name", "must be one of kanayama"),
+        (_with(controller={"lookahead_mm": 9}), "controller.name", "is required"),
+        (_with(controller={"name": "kanayama", "k9": 1}), "controller.k9", "not a parameter"),
+        (
+            _with(controller={"name": "pure_pursuit", "lookahead_mm": -1}),
+            "controller.lookahead_mm",
+            "must be in",
+        ),
     ],
 )
 def test_a_wrong_key_or_version_names_it(document, field, words):
