@@ -11,7 +11,7 @@ from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 from fastapi_offline import FastAPIOffline
 
-from app.api import experiments, health, plan, presets, runs, scene, text, tune
+from app.api import evaluate, experiments, health, plan, presets, runs, scene, text, tune
 from app.errors import install_error_handlers
 from app.experiments import ExperimentManager
 from app.limits import LogLimits
@@ -89,7 +89,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_error_handlers(app)
     install_security(app, settings)
     install_openapi(app)
-    for module in (health, presets, runs, experiments, plan, tune, scene, text, keys, relay):
+    modules = (health, presets, runs, experiments, plan, tune, scene, text, evaluate, keys)
+    for module in (*modules, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"
 

@@ -21,7 +21,7 @@ class RunSummary(JobRecord):
         description="same keys and values as `hilare simulate --json`; null until it ends"
     )
     log_rows: int | None = Field(description="rows (1 ms ticks) of the log; null: no log")
-    logs: dict[str, str] | None = Field(description="URLs of the CSV and JSON logs")
+    logs: dict[str, str] | None = Field(description="URLs of the CSV, JSON and MCAP logs")
     progress: float | None = Field(description="0-1 while queued, running, paused, done")
     seed: int = Field(0, description="the run's seed (its disturbance's random numbers)")
 
@@ -41,6 +41,9 @@ class RunRecord(RunSummary):
         None,
         description="what the seed drew: true start pose, wheel diameters [mm], track width "
         "[mm]; null until the run ends",
+    )
+    map: dict[str, Any] | None = Field(
+        None, description="the platform's bounds and obstacles, for a run made from a scenario"
     )
 
 

@@ -6,6 +6,7 @@ Layout of the data dir::
     logs/<run id>.npy     the full 1 ms trace (ticks × TRACE_COLUMNS, float64), written atomically
     logs/<run id>.csv     the CSV log, rendered from the trace on first download (atomically)
     logs/<run id>.json    the JSON log, likewise
+    logs/<run id>.mcap    the MCAP log (hilare_core.mcap_log), likewise
 
 The trace is kept in binary so that a run is `done` as soon as it is simulated; the CSV and JSON
 logs are rendered by `hilare_core.logs` from it, byte for byte what `hilare simulate` writes.
@@ -27,7 +28,7 @@ import numpy as np
 from hilare_core.logs import write_atomic
 
 DATABASE_NAME = "hilare.sqlite3"
-LOG_FORMATS = ("csv", "json")
+LOG_FORMATS = ("csv", "json", "mcap")
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
@@ -86,11 +87,12 @@ _ADDED_COLUMNS = (
     ("runs", "disturbance", "TEXT"),
     ("runs", "seed", "INTEGER"),
     ("runs", "drawn", "TEXT"),
+    ("runs", "map", "TEXT"),
 )
 _JSON_COLUMNS = frozenset(
     {
         "waypoints", "start_pose", "params", "metrics", "request", "front", "reference_point",
-        "disturbance", "drawn", "result",
+        "disturbance", "drawn", "result", "map",
     }
 )  # fmt: skip
 _BOOL_COLUMNS = frozenset({"realtime"})

@@ -73,6 +73,20 @@ class Publisher:
         self._thread: threading.Thread | None = None
         self._ticks: Sequence[Callable[[], None]] = ()
         self._target_index: int | None = None
+        self._held = False  # the Replay tab is scrubbing the followed run: draw nothing
+
+    def hold(self, held: bool) -> None:
+        """Stop drawing the followed run (the Replay tab scrubs it), or draw it again, whole:
+        the caller has removed what it drew of the trail."""
+        with self._lock:
+            self._held = held
+            if not held:
+                playback = self._playback
+                playback.trail.mark_all_dirty()
+                playback.true_trail.mark_all_dirty()
+                playback.pose_dirty = playback.pose is not None
+                self._target_index = None
+        self._wake.set()
 
     def start(self, ticks: Sequence[Callable[[], None]] = ()) -> None:
         """Follow the runs; call each of `ticks` at PLOT_HZ on the publisher thread."""
@@ -150,6 +164,8 @@ class Publisher:
 
     def _publish_frame(self) -> None:
         with self._lock:
+            if self._held:
+                return
             playback = self._playback
             restarted, record = playback.restarted, playback.record
             pose = playback.pose if playback.pose_dirty else None
@@ -169,8 +185,11 @@ class Publisher:
 
     def _publish_trail(self) -> None:
         with self._lock:
-            chunks = self._playback.trail.take_dirty()
-            true_chunks = self._playback.true_trail.take_dirty()
+            if self._held:
+                chunks, true_chunks = [], []
+            else:
+                chunks = self._playback.trail.take_dirty()
+                true_chunks = self._playback.true_trail.take_dirty()
         if chunks or true_chunks:
             with self._layers.server.atomic():
                 self._layers.draw_trail_chunks(chunks)

@@ -26,12 +26,15 @@ from app.scene import geometry
 from app.scene.layers import SceneLayers
 from app.scene.model import EDIT, MODE, OBSTACLES, PATH, SceneModel
 from app.scene.panels import Panel, PanelContext, build_panels
+from app.scene.panels.compare_runs import CompareRunsPanel
 from app.scene.panels.controls import notify
+from app.scene.panels.files import FilesPanel
 from app.scene.panels.gains import GainsPanel
 from app.scene.panels.help import HelpPanel
 from app.scene.panels.past_runs import PastRunsPanel
 from app.scene.panels.path import PathPanel
 from app.scene.panels.realism import RealismPanel
+from app.scene.panels.replay import ReplayPanel
 from app.scene.panels.run import RunPanel
 from app.scene.panels.tune import TunePanel
 from app.scene.publisher import Publisher
@@ -47,6 +50,9 @@ PANELS: tuple[type[Panel], ...] = (
     GainsPanel,
     TunePanel,
     PastRunsPanel,
+    ReplayPanel,
+    CompareRunsPanel,
+    FilesPanel,
     HelpPanel,
 )
 
@@ -143,6 +149,12 @@ class ViserScene:
         """The port viser listens on (127.0.0.1 only)."""
         assert self.server is not None
         return self.server.get_port()
+
+    def replay(self, run_id: str) -> None:
+        """Open a stored run in the Replay tab (the page link `/?run=ID`)."""
+        for panel in self.panels:
+            if isinstance(panel, ReplayPanel):
+                panel.open(run_id)
 
     def _on_model_change(self, changed: frozenset) -> None:
         """Redraw what changed (called with the model lock held)."""
