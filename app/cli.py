@@ -7,6 +7,8 @@ Options override the environment (``HILARE_HOST``, ``HILARE_PORT``, ``HILARE_DAT
 which overrides the defaults (127.0.0.1, 8000, ./hilare-data). The port is bound before the
 app starts, so a busy port fails at once (exit 2, one line). Ctrl-C or SIGTERM stops the server
 cleanly: requests finish, runs left are marked interrupted, worker threads are joined.
+With ``HILARE_DASK_SCHEDULER`` set, a scheduler that cannot be reached fails start-up the
+same way.
 
 Listening on anything but loopback needs a token (``--token`` / ``HILARE_TOKEN``; exit 2
 without one); with a token the server prints a login URL that sets a session cookie in the
@@ -130,14 +132,20 @@ def serve(args: argparse.Namespace) -> int:
     # Imported here, so that the other subcommands do not load the web stack.
     import uvicorn
 
+    from app.cluster import open_executor
     from app.main import create_app
 
     settings = load_settings(args)
     check_access(settings)
     check_data_dir(settings.data_dir)
     sock = bind(settings.host, settings.port)
+    try:
+        executor = open_executor(settings)  # the app owns it from here and closes it
+    except InputError:
+        sock.close()
+        raise
     server = uvicorn.Server(
-        uvicorn.Config(create_app(settings), log_level="warning", access_log=False)
+        uvicorn.Config(create_app(settings, executor), log_level="warning", access_log=False)
     )
     # uvicorn handles SIGINT/SIGTERM while serving and re-raises the signal once it has shut
     # down; this handler turns that SIGTERM into the same quiet exit as Ctrl-C. (If the app

@@ -67,12 +67,19 @@ class ExperimentManager(JobManager[ExperimentJob, JobEvent, ExperimentRecord]):
     queue_full = "the experiment queue is full ({waiting} experiments waiting)"
 
     def __init__(
-        self, storage: Storage, *, queue_size: int = 4, max_run_duration_s: float = 900.0
+        self,
+        storage: Storage,
+        *,
+        queue_size: int = 4,
+        max_run_duration_s: float = 900.0,
+        executor=None,
     ) -> None:
+        """executor: where the batches run (`hilare_core.executor`); None: this process."""
         super().__init__(
             storage, queue_size=queue_size, pools={"experiments": 1}, merge=_merge_progress
         )
         self._max_run_duration_s = max_run_duration_s
+        self._executor = executor
 
     def submit(
         self,
@@ -144,6 +151,7 @@ class ExperimentManager(JobManager[ExperimentJob, JobEvent, ExperimentRecord]):
             runs=request["runs"],
             seed=request["seed"],
             chunk_runs=CHUNK_RUNS,
+            executor=self._executor,
             on_progress=lambda progress: self._progress(job, progress),
             cancel=job.cancel,
         )

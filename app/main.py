@@ -11,7 +11,9 @@ from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 from fastapi_offline import FastAPIOffline
 
-from app.api import experiments, health, plan, presets, runs, scene, text, tune
+from app.api import compare, experiments, health, plan, presets, runs, scene, text, tune
+from app.cluster import open_executor
+from app.comparisons import ComparisonManager
 from app.errors import install_error_handlers
 from app.experiments import ExperimentManager
 from app.limits import LogLimits
@@ -31,13 +33,18 @@ DESCRIPTION = """Simulate the Kanayama waypoint controller on a stepper-driven e
 422 bad input (`field: rule`), 404 unknown id, 409 wrong status, 429 queue full."""
 
 
-def create_app(settings: Settings | None = None) -> FastAPI:
+def create_app(settings: Settings | None = None, executor=None) -> FastAPI:
     """The app for these settings (default: from the environment); nothing starts until its
-    lifespan does, which opens the data dir and starts, then stops and joins, the workers."""
+    lifespan does, which opens the data dir and starts, then stops and joins, the workers.
+
+    executor: the batches' executor opened already (`hilare serve` connects to
+    HILARE_DASK_SCHEDULER before start-up); default `open_executor(settings)` at start-up.
+    The app closes it at shutdown."""
     settings = settings or Settings()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        cluster = executor if executor is not None else open_executor(settings)
         storage = Storage(settings.data_dir)
         manager = RunManager(
             storage,
@@ -52,17 +59,27 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             queue_size=settings.tune_queue_size,
             max_evaluations=settings.max_tune_evaluations,
             max_run_duration_s=settings.max_run_duration_s,
+            executor=cluster,
         )
         experimenter = ExperimentManager(
             storage,
             queue_size=settings.experiment_queue_size,
             max_run_duration_s=settings.max_run_duration_s,
+            executor=cluster,
+        )
+        comparisons = ComparisonManager(
+            storage,
+            queue_size=settings.comparison_queue_size,
+            max_run_duration_s=settings.max_run_duration_s,
+            executor=cluster,
         )
         manager.start()
         tuner.start()
         experimenter.start()
+        comparisons.start()
         app.state.runs, app.state.tuner = manager, tuner
         app.state.experiments = experimenter
+        app.state.comparisons = comparisons
         app.state.scene = ViserScene(
             SceneModel(),
             manager,
@@ -75,11 +92,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             app.state.scene.start()
             yield
         finally:
+            await asyncio.to_thread(comparisons.stop)
             await asyncio.to_thread(experimenter.stop)
             await asyncio.to_thread(tuner.stop)
             await asyncio.to_thread(manager.stop)
             app.state.scene.stop()
             storage.close()
+            if cluster is not None:
+                cluster.close()
 
     # /docs and /redoc with Swagger UI's and ReDoc's assets served by the app, not a CDN.
     app = FastAPIOffline(
@@ -89,7 +109,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_error_handlers(app)
     install_security(app, settings)
     install_openapi(app)
-    for module in (health, presets, runs, experiments, plan, tune, scene, text, relay):
+    for module in (health, presets, runs, experiments, compare, plan, tune, scene, text, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"
 

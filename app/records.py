@@ -84,3 +84,25 @@ class ExperimentRecord(JobRecord):
         description="as `hilare montecarlo --json`: runs, reached_fraction, mean, std, ci95, "
         "seeds; null until it ends"
     )
+
+
+class ComparisonRecord(JobRecord):
+    """A comparison of control laws: its request, progress and result."""
+
+    preset: str | None
+    waypoints: list[tuple[float, float]]
+    start_pose: tuple[float, float, float]
+    controllers: list[dict[str, Any]] = Field(
+        description='the laws compared, each {"name": law, its own parameters}'
+    )
+    params: dict[str, float] = Field(description="every shared controller and robot field")
+    tuned: bool
+    tune_evaluations: int
+    runs: int = Field(description="runs per controller")
+    seed: int
+    disturbance: dict[str, float] = Field(description="every field of the runs' profile")
+    progress: float = Field(description="0-1")
+    result: dict[str, Any] | None = Field(
+        description="as `hilare compare --json`: controllers [{controller, params, mean, ci95, "
+        "reached_fraction}], runs, disturbance, seed, tuned, cancelled; null until it ends"
+    )

@@ -41,6 +41,9 @@ class Settings(BaseSettings):
         max_websockets: scene websockets open at once; more are closed at once (1008).
         max_run_rows: most log rows (ticks) one run may have: its timeout / dt_s + 1.
         max_log_bytes: disk quota of the run logs; a run whose log would pass it gets 507.
+        comparison_queue_size: comparisons of controllers that may wait while one runs.
+        dask_scheduler: a Dask scheduler address (``tcp://host:8786``); when set, the batches
+            of experiments, comparisons and tuning jobs run on its workers (extra `cluster`).
     """
 
     model_config = SettingsConfigDict(env_prefix="HILARE_")
@@ -64,6 +67,8 @@ class Settings(BaseSettings):
     max_websockets: int = Field(16, ge=1, le=1000)
     max_run_rows: int = Field(1_000_000, ge=1)
     max_log_bytes: int = Field(4 * 1024**3, ge=1)
+    comparison_queue_size: int = Field(4, ge=1, le=100)
+    dask_scheduler: str | None = Field(None, min_length=1)
 
     @field_validator("allowed_origins", "allowed_hosts", mode="before")
     @classmethod

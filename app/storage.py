@@ -2,7 +2,8 @@
 
 Layout of the data dir::
 
-    hilare.sqlite3        tables `runs`, `tune_jobs` and `experiments` (JSON in the text columns)
+    hilare.sqlite3        tables `runs`, `tune_jobs`, `experiments`, `comparisons` (JSON in
+                          the text columns)
     logs/<run id>.npy     the full 1 ms trace (ticks × TRACE_COLUMNS, float64), written atomically
     logs/<run id>.csv     the CSV log, rendered from the trace on first download (atomically)
     logs/<run id>.json    the JSON log, likewise
@@ -79,6 +80,19 @@ CREATE TABLE IF NOT EXISTS experiments (
     result TEXT,
     error TEXT
 );
+CREATE TABLE IF NOT EXISTS comparisons (
+    seq INTEGER PRIMARY KEY AUTOINCREMENT,
+    id TEXT NOT NULL UNIQUE,
+    created_at TEXT NOT NULL,
+    started_at TEXT,
+    finished_at TEXT,
+    status TEXT NOT NULL,
+    source TEXT NOT NULL,
+    request TEXT NOT NULL,
+    progress REAL NOT NULL,
+    result TEXT,
+    error TEXT
+);
 """
 # Columns added to a table after its first release: (table, column, SQL type); a data dir made
 # before gets them (NULL in its old rows) when it is opened.
@@ -86,15 +100,16 @@ _ADDED_COLUMNS = (
     ("runs", "disturbance", "TEXT"),
     ("runs", "seed", "INTEGER"),
     ("runs", "drawn", "TEXT"),
+    ("runs", "controller", "TEXT"),
 )
 _JSON_COLUMNS = frozenset(
     {
         "waypoints", "start_pose", "params", "metrics", "request", "front", "reference_point",
-        "disturbance", "drawn", "result",
+        "disturbance", "drawn", "result", "controller",
     }
 )  # fmt: skip
 _BOOL_COLUMNS = frozenset({"realtime"})
-_TABLES = frozenset({"runs", "tune_jobs", "experiments"})
+_TABLES = frozenset({"runs", "tune_jobs", "experiments", "comparisons"})
 
 
 def now_iso() -> str:

@@ -75,10 +75,13 @@ class TuneManager(JobManager[TuneJob, JobEvent, TuneRecord]):
         queue_size: int = 4,
         max_evaluations: int = 100_000,
         max_run_duration_s: float = 900.0,
+        executor=None,
     ) -> None:
+        """executor: where the evaluations run (`hilare_core.executor`); None: this process."""
         super().__init__(storage, queue_size=queue_size, pools={"tune": 1}, merge=_merge_progress)
         self._max_evaluations = max_evaluations
         self._max_run_duration_s = max_run_duration_s
+        self._executor = executor
 
     def submit(
         self,
@@ -140,6 +143,7 @@ class TuneManager(JobManager[TuneJob, JobEvent, TuneRecord]):
             start_poses=[request["start_pose"]],
             on_progress=lambda progress: self._progress(job, progress),
             cancel=job.cancel,
+            executor=self._executor,
             **settings,
         )
         if not result.cancelled:

@@ -23,7 +23,13 @@ import numpy as np
 from scipy import stats
 
 from hilare_core.controller import CONTROLLER_FIELDS, ControllerParams
-from hilare_core.controllers import Controller, controller_spec
+from hilare_core.controllers import (
+    CONTROLLER_NAMES,
+    CONTROLLERS,
+    LAW_PARAMETERS,
+    Controller,
+    controller_spec,
+)
 from hilare_core.disturbance import DisturbanceProfile, get_disturbance, run_seeds
 from hilare_core.errors import require
 from hilare_core.paths import default_start_pose, validate_start_pose, validate_waypoints
@@ -124,6 +130,34 @@ def mean_and_ci95(values: np.ndarray) -> tuple[float, list[float] | None]:
     half = float(stats.t.ppf(0.975, len(values) - 1) * np.std(values, ddof=1))
     half /= math.sqrt(len(values))
     return mean, [mean - half, mean + half]
+
+
+def resolve_controllers(
+    names: Sequence[str], assignments: Mapping[str, float], field_name: str = "controllers"
+) -> tuple[list[Controller], dict[str, float]]:
+    """The Controllers of `names`, each with its own parameters out of `assignments`, and the
+    remaining (shared) assignments; InputError for an unknown or repeated name (naming
+    field_name) or a law parameter of no controller compared (naming the parameter)."""
+    require(len(names) > 0, field_name, "names no controller")
+    for name in names:
+        require(
+            name in CONTROLLERS,
+            field_name,
+            f"unknown controller {name!r}; choose from {', '.join(CONTROLLER_NAMES)}",
+        )
+    require(len(set(names)) == len(names), field_name, "lists a controller twice")
+    own = {k: v for k, v in assignments.items() if k in LAW_PARAMETERS}
+    for key in own:
+        require(
+            any(key in CONTROLLERS[n].parameter_names for n in names),
+            key,
+            "is a parameter of a controller not compared",
+        )
+    controllers = [
+        Controller(n, {k: v for k, v in own.items() if k in CONTROLLERS[n].parameter_names})
+        for n in names
+    ]
+    return controllers, {k: v for k, v in assignments.items() if k not in own}
 
 
 def _run_rows(waypoints, pose, robot, params, controller, disturbance, seeds, executor):

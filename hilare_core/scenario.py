@@ -159,7 +159,7 @@ def parse_scenario(data, prefix: str = "") -> Scenario:
         start_pose=None if pose is None else validate_start_pose(pose, f"{dot}start_pose"),
         map=obstacle_map,
         params=_parse_fields(data.get("params", {}), ControllerParams(), f"{dot}params"),
-        controller=_parse_controller(data.get("controller", "kanayama"), f"{dot}controller"),
+        controller=parse_controller(data.get("controller", "kanayama"), f"{dot}controller"),
         robot=_parse_fields(data.get("robot", {}), RobotSpec(), f"{dot}robot"),
         disturbance=_parse_disturbance(data.get("disturbance", "ideal"), f"{dot}disturbance"),
         seed=validate_seed(data.get("seed", 0), f"{dot}seed"),
@@ -198,7 +198,7 @@ def _parse_fields(values, default, name: str):
         raise InputError(f"{name}.{exc.field}", exc.rule) from None
 
 
-def _parse_controller(value, name: str) -> Controller:
+def parse_controller(value, name: str) -> Controller:
     """{"name": law, parameter: value, ...} (or just the law's name) as a Controller."""
     if isinstance(value, str):
         value = {"name": value}

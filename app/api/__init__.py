@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from fastapi import Request
 
+from app.comparisons import ComparisonManager
 from app.experiments import ExperimentManager
 from app.runs import RunManager
 from app.tuning_jobs import TuneManager
@@ -22,3 +23,8 @@ def tune_manager(request: Request) -> TuneManager:
 def experiment_manager(request: Request) -> ExperimentManager:
     """The app's ExperimentManager (a FastAPI dependency)."""
     return request.app.state.experiments
+
+
+def comparison_manager(request: Request) -> ComparisonManager:
+    """The app's ComparisonManager (a FastAPI dependency)."""
+    return request.app.state.comparisons

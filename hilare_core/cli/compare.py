@@ -15,9 +15,10 @@ from hilare_core.controller_comparison import (
     DEFAULT_TUNE_PARTICLES,
     ComparisonProgress,
     ComparisonResult,
+    resolve_controllers,
     run_comparison,
 )
-from hilare_core.controllers import CONTROLLER_NAMES, CONTROLLERS, LAW_PARAMETERS, Controller
+from hilare_core.controllers import CONTROLLER_NAMES
 from hilare_core.disturbance import PROFILES, get_disturbance, validate_seed
 from hilare_core.errors import require
 from hilare_core.parameters import apply_assignments
@@ -83,32 +84,6 @@ def register(subparsers) -> None:
     parser.set_defaults(handler=run)
 
 
-def _controllers(option: str, assignments: dict[str, float]) -> tuple[list[Controller], dict]:
-    """The Controllers named in option with their own parameters from assignments, and the
-    remaining (shared) assignments."""
-    names = [n.strip() for n in option.split(",") if n.strip()]
-    require(bool(names), "--controllers", "names no controller")
-    for name in names:
-        require(
-            name in CONTROLLERS,
-            "--controllers",
-            f"unknown controller {name!r}; choose from {', '.join(CONTROLLER_NAMES)}",
-        )
-    require(len(set(names)) == len(names), "--controllers", "lists a controller twice")
-    own = {k: v for k, v in assignments.items() if k in LAW_PARAMETERS}
-    for key in own:
-        require(
-            any(key in CONTROLLERS[n].parameter_names for n in names),
-            key,
-            "is a parameter of a controller not compared",
-        )
-    controllers = [
-        Controller(n, {k: v for k, v in own.items() if k in CONTROLLERS[n].parameter_names})
-        for n in names
-    ]
-    return controllers, {k: v for k, v in assignments.items() if k not in own}
-
-
 def _progress(stream):
     def show(p: ComparisonProgress) -> None:
         stream.write(f"[{p.progress:4.0%}] {p.controller}: {p.stage} done\n")
@@ -127,7 +102,8 @@ def run(args: argparse.Namespace) -> int:
     if args.start:
         x, y, theta = args.start
         start_pose = (x, y, theta)
-    controllers, shared = _controllers(args.controllers, parse_set_options(args.set))
+    names = [n.strip() for n in args.controllers.split(",") if n.strip()]
+    controllers, shared = resolve_controllers(names, parse_set_options(args.set), "--controllers")
     robot, params = apply_assignments(shared, RobotSpec(), ControllerParams())
     if args.plot is not None:
         parent = Path(args.plot).resolve().parent
