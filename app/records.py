@@ -42,6 +42,10 @@ class RunRecord(RunSummary):
         description="what the seed drew: true start pose, wheel diameters [mm], track width "
         "[mm]; null until the run ends",
     )
+    controller: dict[str, Any] = Field(
+        default_factory=lambda: {"name": "kanayama"},
+        description='the control law: {"name": law, its own parameters (defaults filled in)}',
+    )
 
 
 class FrontPoint(BaseModel):

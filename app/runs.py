@@ -67,12 +67,14 @@ from app.playback import Pose, RunningMetrics
 from app.records import RunRecord, RunSummary
 from app.storage import Storage, now_iso
 from hilare_core.controller import ControllerParams
+from hilare_core.controllers import Controller
 from hilare_core.disturbance import DisturbanceProfile, get_disturbance, validate_seed
 from hilare_core.errors import require, require_finite
 from hilare_core.logs import write_log_csv, write_log_json
 from hilare_core.parameters import apply_assignments
 from hilare_core.robot import RobotSpec
 from hilare_core.run_inputs import timeout_s, validate_run_inputs
+from hilare_core.scenario import parse_controller
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, SimulationResult, simulate
 
 MIN_SPEED = 1.0
@@ -84,7 +86,8 @@ _SUMMARY_COLUMNS = (
     "speed", "preset", "metrics", "error", "log_rows", "seed",
 )  # fmt: skip
 _LOG_WRITERS = {"csv": write_log_csv, "json": write_log_json}
-_ADDED = frozenset({"seed", "disturbance"})  # columns NULL in runs stored before they existed
+# Columns NULL in runs stored before they existed.
+_ADDED = frozenset({"seed", "disturbance", "controller"})
 
 logger = logging.getLogger(__name__)
 
@@ -109,6 +112,7 @@ class Run(Job):
     velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S
     disturbance: DisturbanceProfile = DisturbanceProfile()
     seed: int = 0
+    controller: Controller = Controller()
     paused: bool = False
     played_s: float = 0.0  # simulated time played before `anchor`
     anchor: float | None = None  # monotonic time the playback last started; None when held
@@ -135,6 +139,7 @@ class Run(Job):
             max_duration_s=max_duration_s,
             disturbance=self.disturbance,
             seed=self.seed,
+            controller=self.controller,
         )
 
 
@@ -186,6 +191,7 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         source: str = "api",
         disturbance=None,
         seed: int = 0,
+        controller=None,
     ) -> RunRecord:
         """Validate and queue a run; returns its record (status `queued`).
 
@@ -200,8 +206,11 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             disturbance: a profile name (`ideal`, `experiment`), a mapping of its fields or a
                 DisturbanceProfile (`app.disturbance_input`); None is `ideal`.
             seed: the run's seed, an int in [0, 2^63 - 1].
+            controller: the control law: a name or {"name": law, parameter: value, ...};
+                None is Kanayama's.
         """
         check_source(source)
+        law = Controller() if controller is None else parse_controller(controller, "controller")
         profile = resolve_disturbance(disturbance)
         seed = validate_seed(seed)
         speed = require_finite("speed", speed)
@@ -229,6 +238,7 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             velocity_window_s=window_s,
             disturbance=profile,
             seed=seed,
+            controller=law,
         )
         row = {
             "id": run.id,
@@ -243,6 +253,7 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             "velocity_window_s": window_s,
             "disturbance": asdict(profile),
             "seed": seed,
+            "controller": {"name": law.name, **law.values},
         }
         return self._enqueue(run, row)
 
@@ -261,6 +272,7 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             disturbance=get_disturbance(record.disturbance),
             seed=record.seed,
             drawn=record.drawn,
+            controller=parse_controller(record.controller, "controller"),
         )
 
     def log_path(self, run_id: str, fmt: str) -> Path:

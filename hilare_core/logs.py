@@ -28,8 +28,8 @@ def log_csv_text(result: SimulationResult) -> str:
 
 
 def log_metadata(result: SimulationResult) -> dict:
-    """What produced the run: robot, params, start pose, waypoints, disturbance profile, seed
-    and what it drew, metrics, version."""
+    """What produced the run: robot, params, start pose, waypoints, disturbance profile, seed,
+    control law and what it drew, metrics, version."""
     return {
         "version": __version__,
         "robot": asdict(result.robot),
@@ -39,6 +39,7 @@ def log_metadata(result: SimulationResult) -> dict:
         "velocity_window_s": result.velocity_window_s,
         "disturbance": asdict(result.disturbance),
         "seed": result.seed,
+        "controller": {"name": result.controller.name, **result.controller.values},
         "drawn": result.drawn_values,
         "metrics": result.metrics,
     }

@@ -36,6 +36,7 @@ class RunRequest(PathSpec):
                 },
                 {"preset": "rectangle", "disturbance": "experiment", "seed": 7},
                 {"preset": "so", "disturbance": {"slip_sigma": 0.05}, "seed": 1},
+                {"preset": "so", "controller": {"name": "pure_pursuit", "lookahead_mm": 50}},
             ]
         },
     )
@@ -59,6 +60,12 @@ class RunRequest(PathSpec):
         "its fields (missing ones 0), as `hilare simulate --disturbance`; default `ideal`",
     )
     seed: StrictInt = Field(0, description="the run's seed, 0 ... 2^63 - 1")
+    controller: str | dict[str, Any] | None = Field(
+        None,
+        description="the control law: a name (`kanayama`, `pure_pursuit`, "
+        '`regulated_pure_pursuit`, `turn_then_go`) or {"name": law, parameter: value, ...}, '
+        "as a scenario's `controller` (docs/controllers.md); default `kanayama`",
+    )
 
 
 class RunList(BaseModel):
@@ -96,6 +103,7 @@ def submit_run(request: RunRequest, response: Response, runs: RunManager = Manag
         source="api",
         disturbance=request.disturbance,
         seed=request.seed,
+        controller=request.controller,
     )
     response.headers["Location"] = record.url
     return record

@@ -155,3 +155,18 @@ def test_jobs_on_a_dask_scheduler_equal_local_ones(
         loaded = observer.run(lambda: "hilare_core.simulate" in __import__("sys").modules)
     assert len(loaded) == 2 and all(loaded.values())
     assert len(answers[0][0]["controllers"]) == 2 and answers[0][1]["runs"] == 20
+
+
+def test_serve_with_an_unreachable_scheduler_exits_2_naming_the_setting(
+    tmp_path, capsys, monkeypatch
+):
+    pytest.importorskip("distributed", reason="dask/distributed not installed")
+    from app.cli import register as register_serve
+    from tests.support.server import free_port
+
+    monkeypatch.setenv("HILARE_DASK_SCHEDULER", f"tcp://127.0.0.1:{free_port()}")
+    argv = ["serve", "--port", str(free_port()), "--data-dir", str(tmp_path)]
+    assert cli_run(argv, extra_subcommands=(register_serve,)) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: HILARE_DASK_SCHEDULER: cannot connect to tcp://127.0.0.1:")
+    assert err.count("\n") == 1
