@@ -87,6 +87,7 @@ def create_app(settings: Settings | None = None, executor=None) -> FastAPI:
             port=settings.viser_port,
             publish_hz=settings.publish_hz,
             experiments=experimenter,
+            comparisons=comparisons,
         )
         try:
             app.state.scene.start()

@@ -20,12 +20,14 @@ from collections.abc import Iterator
 
 import viser
 
+from app.comparisons import ComparisonManager
 from app.experiments import ExperimentManager
 from app.runs import RunManager
 from app.scene import geometry
 from app.scene.layers import SceneLayers
 from app.scene.model import EDIT, MODE, OBSTACLES, PATH, SceneModel
 from app.scene.panels import Panel, PanelContext, build_panels
+from app.scene.panels.compare import ComparePanel
 from app.scene.panels.controls import notify
 from app.scene.panels.gains import GainsPanel
 from app.scene.panels.past_runs import PastRunsPanel
@@ -40,7 +42,7 @@ from hilare_core.errors import InputError
 PANEL_WIDTH_PX = 290
 # The control panel's tabs, in order.
 PANELS: tuple[type[Panel], ...] = (
-    PathPanel, RunPanel, RealismPanel, GainsPanel, TunePanel, PastRunsPanel,
+    PathPanel, RunPanel, RealismPanel, GainsPanel, TunePanel, PastRunsPanel, ComparePanel,
 )  # fmt: skip
 
 
@@ -65,9 +67,11 @@ class ViserScene:
         publish_hz: float = 60.0,
         panels: tuple[type[Panel], ...] = PANELS,
         experiments: ExperimentManager | None = None,
+        comparisons: ComparisonManager | None = None,
     ) -> None:
         self.model = model
         self.experiments = experiments
+        self.comparisons = comparisons
         self.runs = runs
         self.tuner = tuner
         self._requested_port = port
@@ -110,6 +114,7 @@ class ViserScene:
             layers,
             self.publisher,
             experiments=self.experiments,
+            comparisons=self.comparisons,
         )
         self.panels = build_panels(ctx, self._panel_kinds)
         layers.draw_static()

@@ -26,7 +26,7 @@ def scene(client):
 
 def test_the_tabs_are_built_in_order(scene):
     titles = [panel.title for panel in scene.panels]
-    assert titles == ["Path", "Run", "Realism", "Gains", "Tune", "Runs"]
+    assert titles == ["Path", "Run", "Realism", "Gains", "Tune", "Runs", "Compare"]
     assert scene.publisher is not None and scene.layers is not None
 
 

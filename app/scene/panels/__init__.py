@@ -21,6 +21,7 @@ from typing import ClassVar, TypeVar
 
 import viser
 
+from app.comparisons import ComparisonManager
 from app.experiments import ExperimentManager
 from app.runs import RunManager
 from app.scene.layers import SceneLayers
@@ -34,7 +35,7 @@ P = TypeVar("P", bound="Panel")
 @dataclass
 class PanelContext:
     """What a panel works with; `panels` holds the tabs built so far (see `panel`);
-    `experiments` is None in a scene built without one."""
+    `experiments` and `comparisons` are None in a scene built without them."""
 
     server: viser.ViserServer
     model: SceneModel
@@ -44,6 +45,7 @@ class PanelContext:
     publisher: Publisher
     panels: list[Panel] = field(default_factory=list)
     experiments: ExperimentManager | None = None
+    comparisons: ComparisonManager | None = None
 
     @property
     def gui(self) -> viser.GuiApi:

@@ -1,4 +1,4 @@
-"""The Gains tab: the controller's gains and limits that the next run uses."""
+"""The Gains tab: the controller's gains and limits, and the control law, the next run uses."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ from dataclasses import asdict
 
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.controls import button
+from app.scene.panels.law import LawControl
 from hilare_core.controller import ControllerParams
 
 # Gains and limits shown in the panel, with their labels.
@@ -33,6 +34,7 @@ class GainsPanel(Panel):
             )
             for name, label in GAIN_FIELDS.items()
         }
+        self.law = LawControl(ctx.gui)
         self.reset_button = button(
             ctx.gui, "Reset to the paper's", lambda e: self.set_gains(asdict(defaults))
         )

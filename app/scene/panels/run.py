@@ -139,6 +139,7 @@ class RunPanel(Panel):
             [list(p) for p in state.waypoints],
             start_pose=state.start_pose,
             params=self.ctx.panel(GainsPanel).params(),
+            controller=self.ctx.panel(GainsPanel).law.controller(),
             realtime=True,
             speed=float(self.speed.value),
             source="gui",
