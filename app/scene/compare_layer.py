@@ -79,9 +79,15 @@ class ComparisonLayer:
         self._trails: dict[str, Trail] = {}
         self._colors: dict[str, tuple[int, int, int]] = {}
 
+    @property
+    def drawn(self) -> bool:
+        return bool(self._trails)
+
     def start(self, names: Sequence[str]) -> None:
-        """Fresh robots (at the origin until placed) and empty trails for these laws."""
+        """Fresh robots (at the origin until placed) and empty trails for these laws; the run
+        robot hides meanwhile."""
         self.clear()
+        self._show_run_robot(False)
         body_v, body_f = geometry.prism_mesh(shapely.Point(0, 0).buffer(EPUCK_RADIUS_MM), 48.0)
         for index, name in enumerate(names):
             color = self._colors[name] = COLORS[index % len(COLORS)]
@@ -126,6 +132,13 @@ class ComparisonLayer:
                 )
 
     def clear(self) -> None:
+        """Remove the robots and trails; the run robot shows again."""
         self._trails.clear()
         self._colors.clear()
         self.scene.remove_by_name("/compare")
+        self._show_run_robot(True)
+
+    def _show_run_robot(self, visible: bool) -> None:
+        robot = self.scene.get_handle_by_name("/robot")
+        if robot is not None:
+            robot.visible = visible

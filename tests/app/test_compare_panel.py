@@ -118,3 +118,17 @@ def test_the_table_shows_mean_and_half_width_per_law():
     assert "| **pure_pursuit** (orange) | 1.50 ± 0.50 | 2.00 | 9.0 | 50% |" in text
     assert "| **kanayama** (blue) | 1.50 | 2.00 | 9.0 | 50% |" in text
     assert "- pure_pursuit: lookahead_mm 40" in text
+
+
+def test_an_edited_path_takes_the_comparison_robots_away(scene, wait_until):
+    scene.model.replace({"waypoints": L_PATH})
+    panel = _panel(scene, ComparePanel)
+    panel.speed.value = 50
+    press(panel.compare_button)
+    wait_until(lambda: panel.replay is not None, "the replay to start")
+    nodes = scene.server.scene
+    assert nodes.get_handle_by_name("/compare/robots/kanayama") is not None
+    assert nodes.get_handle_by_name("/robot").visible is False
+    scene.model.replace({"waypoints": L_PATH[:2]})
+    assert nodes.get_handle_by_name("/compare/robots/kanayama") is None
+    assert nodes.get_handle_by_name("/robot").visible is True

@@ -13,6 +13,7 @@ import threading
 from app.jobs import FINAL_STATUSES, JobEvent, JobStatus
 from app.records import ComparisonRecord
 from app.scene.compare_layer import FRAME_HZ, ComparisonLayer, Replay
+from app.scene.model import PATH, SceneState
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.controls import button
 from app.scene.panels.gains import GainsPanel
@@ -94,6 +95,7 @@ class ComparePanel(Panel):
         self._lock = threading.Lock()
         self._shown: ComparisonRecord | None = None
         self._dirty = False
+        self._replay_lock = threading.Lock()  # one replay started or ended at a time
         self._stop_replay = threading.Event()
         self._replay_thread: threading.Thread | None = None
         self._unsubscribe = None
@@ -107,7 +109,17 @@ class ComparePanel(Panel):
     def stop(self) -> None:
         if self._unsubscribe is not None:
             self._unsubscribe()
-        self._end_replay()
+        with self._replay_lock:
+            self._end_replay()
+
+    def on_model_change(self, state: SceneState, changed: frozenset) -> None:
+        """An edited path takes the robots of a comparison on the old one away."""
+        if PATH in changed:
+            with self._lock:
+                self.comparison_id = None  # a comparison still running will not replay
+            with self._replay_lock:
+                self._end_replay()
+                self.layer.clear()
 
     def chosen(self) -> list[str]:
         return [name for name, check in self.checks.items() if check.value]
@@ -129,8 +141,9 @@ class ComparePanel(Panel):
             source="gui",
             **run_settings(self.ctx),
         )
-        self._end_replay()
-        self.layer.clear()
+        with self._replay_lock:
+            self._end_replay()
+            self.layer.clear()
         with self._lock:
             self.comparison_id = record.id
             self._shown, self._dirty = record, True
@@ -149,36 +162,45 @@ class ComparePanel(Panel):
 
     def play(self, replay: Replay) -> None:
         """Drive the robots of `replay` in step on the replay thread (ending any replay)."""
-        self._end_replay()
-        self.layer.start(replay.names)
-        self._stop_replay = stop = threading.Event()
-        with self._lock:
-            self.replay, self.frames_shown = replay, 0
-        self._replay_thread = threading.Thread(
-            target=self._replay, args=(replay, stop), name="hilare-compare-replay", daemon=True
-        )
-        self._replay_thread.start()
+        with self._replay_lock:
+            self._end_replay()
+            with self.ctx.server.atomic():  # the robots appear where they start
+                self.layer.start(replay.names)
+                self.layer.show(replay, 0)
+            self._stop_replay = stop = threading.Event()
+            with self._lock:
+                self.replay, self.frames_shown = replay, 1
+            thread = threading.Thread(
+                target=self._replay, args=(replay, stop), name="hilare-compare-replay", daemon=True
+            )
+            thread.start()
+            self._replay_thread = thread
 
     def _replay(self, replay: Replay, stop: threading.Event) -> None:
-        previous = None
-        for frame in range(replay.n_frames):
-            if stop.is_set():
+        previous = 0
+        for frame in range(1, replay.n_frames):
+            if stop.wait(1.0 / FRAME_HZ):
                 return
             with self.ctx.server.atomic():
                 self.layer.show(replay, frame, previous)
             previous = frame
             with self._lock:
                 self.frames_shown = frame + 1
-            stop.wait(1.0 / FRAME_HZ)
 
     def _end_replay(self) -> None:
+        """Stop the replay thread and wait for it (`_replay_lock` held)."""
         self._stop_replay.set()
         if self._replay_thread is not None:
             self._replay_thread.join()
             self._replay_thread = None
 
     def tick(self) -> None:
-        """The followed comparison's progress and table, when they changed."""
+        """The followed comparison's progress and table, when they changed; a run playing
+        ends the replay and takes its robots away."""
+        if self.layer.drawn and not self.ctx.publisher.idle():
+            with self._replay_lock:
+                self._end_replay()
+                self.layer.clear()
         with self._lock:
             record, dirty = self._shown, self._dirty
             self._dirty = False
