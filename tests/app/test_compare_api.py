@@ -129,7 +129,7 @@ def scheduler():
         yield cluster.scheduler_address
 
 
-def test_jobs_on_a_dask_scheduler_equal_local_ones(
+def test_comparison_experiment_and_tuning_jobs_on_a_dask_scheduler_equal_local_ones(
     settings, scheduler, submit, wait_for_status, tmp_path
 ):
     from fastapi.testclient import TestClient
@@ -139,6 +139,7 @@ def test_jobs_on_a_dask_scheduler_equal_local_ones(
     compare = {"waypoints": L_PATH, "controllers": ["kanayama", "regulated_pure_pursuit"]}
     compare.update(runs=20, disturbance="experiment", seed=2)
     experiment = {"waypoints": L_PATH, "runs": 20, "seed": 5}
+    tuning = {"waypoints": L_PATH, "evaluations": 40, "particles": 10, "seed": 3}
     answers = []
     for index, address in enumerate((None, scheduler)):
         where = settings.model_copy(
@@ -147,14 +148,16 @@ def test_jobs_on_a_dask_scheduler_equal_local_ones(
         with TestClient(create_app(where)) as client:
             jobs = [submit(client, "/api/compare", **compare)]
             jobs.append(submit(client, "/api/experiments", **experiment))
+            jobs.append(submit(client, "/api/tune", **tuning))
             records = [wait_for_status(client, job["url"], "done", "failed") for job in jobs]
-            answers.append([record["result"] for record in records])
+            answers.append([r["result"] for r in records[:2]] + [records[2]["front"]])
     assert answers[0] == answers[1]
     distributed = pytest.importorskip("distributed")
     with distributed.Client(scheduler) as observer:  # the workers ran the kernel
         loaded = observer.run(lambda: "hilare_core.simulate" in __import__("sys").modules)
     assert len(loaded) == 2 and all(loaded.values())
     assert len(answers[0][0]["controllers"]) == 2 and answers[0][1]["runs"] == 20
+    assert answers[0][2]  # a front
 
 
 def test_serve_with_an_unreachable_scheduler_exits_2_naming_the_setting(
