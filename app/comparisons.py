@@ -43,7 +43,7 @@ from hilare_core.controller_comparison import (
     resolve_controllers,
     run_comparison,
 )
-from hilare_core.controllers import Controller
+from hilare_core.controllers import CONTROLLER_NAMES, Controller
 from hilare_core.disturbance import get_disturbance, validate_seed
 from hilare_core.errors import require
 from hilare_core.parameters import apply_assignments
@@ -106,7 +106,7 @@ class ComparisonManager(JobManager[ComparisonJob, JobEvent, ComparisonRecord]):
         *,
         preset: str | None = None,
         start_pose=None,
-        controllers: Sequence[str] = (),
+        controllers: Sequence[str] = CONTROLLER_NAMES,
         params: Mapping[str, float] | None = None,
         tuned: bool = False,
         tune_evaluations: int = DEFAULT_TUNE_EVALUATIONS,
@@ -119,7 +119,7 @@ class ComparisonManager(JobManager[ComparisonJob, JobEvent, ComparisonRecord]):
 
         Args:
             waypoints, preset, start_pose: the path, as `RunManager.submit`.
-            controllers: law names, each at most once.
+            controllers: law names, each at most once (default all).
             params: shared controller and robot fields, and the compared laws' own
                 parameters, by name (`hilare compare --set`).
             tuned, tune_evaluations: tune each law first (budget 1 ...

@@ -130,7 +130,7 @@ def scheduler():
 
 
 def test_comparison_experiment_and_tuning_jobs_on_a_dask_scheduler_equal_local_ones(
-    settings, scheduler, submit, wait_for_status, tmp_path
+    settings, scheduler, submit, wait_for_status, wait_until, tmp_path
 ):
     from fastapi.testclient import TestClient
 
@@ -155,7 +155,15 @@ def test_comparison_experiment_and_tuning_jobs_on_a_dask_scheduler_equal_local_o
     distributed = pytest.importorskip("distributed")
     with distributed.Client(scheduler) as observer:  # the workers ran the kernel
         loaded = observer.run(lambda: "hilare_core.simulate" in __import__("sys").modules)
-    assert len(loaded) == 2 and all(loaded.values())
+        assert len(loaded) == 2 and all(loaded.values())
+        # The app closed its client at shutdown: the observer is the scheduler's only one.
+        wait_until(
+            lambda: observer.run_on_scheduler(
+                lambda dask_scheduler: sorted(set(dask_scheduler.clients) - {"fire-and-forget"})
+            )
+            == [observer.id],
+            "the app's client to close",
+        )
     assert len(answers[0][0]["controllers"]) == 2 and answers[0][1]["runs"] == 20
     assert answers[0][2]  # a front
 
