@@ -158,10 +158,12 @@ def test_comparison_experiment_and_tuning_jobs_on_a_dask_scheduler_equal_local_o
         assert len(loaded) == 2 and all(loaded.values())
         # The app closed its client at shutdown: the observer is the scheduler's only one.
         wait_until(
-            lambda: observer.run_on_scheduler(
-                lambda dask_scheduler: sorted(set(dask_scheduler.clients) - {"fire-and-forget"})
-            )
-            == [observer.id],
+            lambda: (
+                observer.run_on_scheduler(
+                    lambda dask_scheduler: sorted(set(dask_scheduler.clients) - {"fire-and-forget"})
+                )
+                == [observer.id]
+            ),
             "the app's client to close",
         )
     assert len(answers[0][0]["controllers"]) == 2 and answers[0][1]["runs"] == 20

@@ -95,6 +95,7 @@ class ComparePanel(Panel):
         self._lock = threading.Lock()
         self._shown: ComparisonRecord | None = None
         self._dirty = False
+        self._stale = False  # the path changed since the followed comparison was started
         self._replay_lock = threading.Lock()  # one replay started or ended at a time
         self._stop_replay = threading.Event()
         self._replay_thread: threading.Thread | None = None
@@ -114,9 +115,11 @@ class ComparePanel(Panel):
 
     def on_model_change(self, state: SceneState, changed: frozenset) -> None:
         """An edited path takes the robots of a comparison on the old one away."""
-        if PATH in changed:
-            with self._lock:
-                self.comparison_id = None  # a comparison still running will not replay
+        if PATH not in changed:
+            return
+        with self._lock:
+            self._stale = True  # a comparison still running will not replay
+        if self.layer.drawn:
             with self._replay_lock:
                 self._end_replay()
                 self.layer.clear()
@@ -131,22 +134,24 @@ class ComparePanel(Panel):
         runs = self.n_runs.value
         require(float(runs).is_integer(), "runs", f"must be an integer, got {runs!r}")
         state = self.ctx.model.snapshot()
-        record = comparisons.submit(
-            [list(p) for p in state.waypoints],
-            start_pose=state.start_pose,
-            controllers=self.chosen(),
-            params=self.ctx.panel(GainsPanel).params(),
-            tuned=bool(self.tuned.value),
-            runs=int(runs),
-            source="gui",
-            **run_settings(self.ctx),
-        )
+        # Both locks, so that the job's events (even its end) wait until it is the one followed
+        # and the old robots are gone (lock order: the replay lock first).
         with self._replay_lock:
+            with self._lock:
+                record = comparisons.submit(
+                    [list(p) for p in state.waypoints],
+                    start_pose=state.start_pose,
+                    controllers=self.chosen(),
+                    params=self.ctx.panel(GainsPanel).params(),
+                    tuned=bool(self.tuned.value),
+                    runs=int(runs),
+                    source="gui",
+                    **run_settings(self.ctx),
+                )
+                self.comparison_id, self._stale = record.id, False
+                self._shown, self._dirty = record, True
             self._end_replay()
             self.layer.clear()
-        with self._lock:
-            self.comparison_id = record.id
-            self._shown, self._dirty = record, True
 
     def on_comparison_event(self, event: JobEvent) -> None:
         """ComparisonManager events (its delivery thread): follow the job Compare started;
@@ -156,7 +161,9 @@ class ComparePanel(Panel):
             if record is None or event.job_id != self.comparison_id:
                 return
             self._shown, self._dirty = record, True
-        if event.kind == "finished" and record.result and record.status == JobStatus.DONE:
+            stale = self._stale
+        done = event.kind == "finished" and record.status == JobStatus.DONE
+        if done and record.result and not stale:
             assert self.ctx.comparisons is not None
             self.play(Replay.of(self.ctx.comparisons.recorded_runs(record.id), self.speed.value))
 
