@@ -43,6 +43,7 @@ class RunRequest(PathSpec):
                 },
                 {"preset": "rectangle", "disturbance": "experiment", "seed": 7},
                 {"preset": "so", "disturbance": {"slip_sigma": 0.05}, "seed": 1},
+                {"preset": "so", "controller": {"name": "pure_pursuit", "lookahead_mm": 50}},
             ]
         },
     )
@@ -66,10 +67,17 @@ class RunRequest(PathSpec):
         "its fields (missing ones 0), as `hilare simulate --disturbance`; default `ideal`",
     )
     seed: StrictInt = Field(0, description="the run's seed, 0 ... 2^63 - 1")
+    controller: str | dict[str, Any] | None = Field(
+        None,
+        description="the control law: a name (`kanayama`, `pure_pursuit`, "
+        '`regulated_pure_pursuit`, `turn_then_go`) or {"name": law, parameter: value, ...}, '
+        "as a scenario's `controller` (docs/controllers.md); default `kanayama`",
+    )
+
     scenario: dict[str, Any] | None = Field(
         None,
         description="a scenario document (docs/scenarios.md) instead of waypoints, preset, "
-        "start_pose, params, velocity_window_s, disturbance and seed",
+        "start_pose, params, velocity_window_s, disturbance, seed and controller",
     )
 
     def run_inputs(self) -> dict[str, Any]:
@@ -83,16 +91,12 @@ class RunRequest(PathSpec):
                 "velocity_window_s": self.velocity_window_s,
                 "disturbance": self.disturbance,
                 "seed": self.seed,
+                "controller": self.controller,
             }
         clash = sorted(_SCENARIO_EXCLUDES & self.model_fields_set)
         if clash:
             raise InputError(clash[0], "give either a scenario or this field, not both")
         scenario = parse_scenario(self.scenario, "scenario")
-        require(
-            scenario.controller.name == "kanayama",
-            "scenario.controller",
-            "the app runs Kanayama's controller; run another with hilare simulate",
-        )
         return {
             "waypoints": scenario.waypoints,
             "start_pose": scenario.resolved_start_pose(),
@@ -100,13 +104,23 @@ class RunRequest(PathSpec):
             "velocity_window_s": scenario.velocity_window_s,
             "disturbance": scenario.disturbance,
             "seed": scenario.seed,
+            "controller": {"name": scenario.controller.name, **scenario.controller.values},
             "obstacle_map": scenario.map,
         }
 
 
 # Fields a scenario replaces.
 _SCENARIO_EXCLUDES = frozenset(
-    {"waypoints", "preset", "start_pose", "params", "velocity_window_s", "disturbance", "seed"}
+    {
+        "waypoints",
+        "preset",
+        "start_pose",
+        "params",
+        "velocity_window_s",
+        "disturbance",
+        "seed",
+        "controller",
+    }
 )
 
 

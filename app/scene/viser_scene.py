@@ -20,12 +20,14 @@ from collections.abc import Iterator
 
 import viser
 
+from app.comparisons import ComparisonManager
 from app.experiments import ExperimentManager
 from app.runs import RunManager
 from app.scene import geometry
 from app.scene.layers import SceneLayers
 from app.scene.model import EDIT, MODE, OBSTACLES, PATH, SceneModel
 from app.scene.panels import Panel, PanelContext, build_panels
+from app.scene.panels.compare import ComparePanel
 from app.scene.panels.compare_runs import CompareRunsPanel
 from app.scene.panels.controls import notify
 from app.scene.panels.files import FilesPanel
@@ -52,6 +54,7 @@ PANELS: tuple[type[Panel], ...] = (
     PastRunsPanel,
     ReplayPanel,
     CompareRunsPanel,
+    ComparePanel,
     FilesPanel,
     HelpPanel,
 )
@@ -78,9 +81,11 @@ class ViserScene:
         publish_hz: float = 60.0,
         panels: tuple[type[Panel], ...] = PANELS,
         experiments: ExperimentManager | None = None,
+        comparisons: ComparisonManager | None = None,
     ) -> None:
         self.model = model
         self.experiments = experiments
+        self.comparisons = comparisons
         self.runs = runs
         self.tuner = tuner
         self._requested_port = port
@@ -123,6 +128,7 @@ class ViserScene:
             layers,
             self.publisher,
             experiments=self.experiments,
+            comparisons=self.comparisons,
         )
         self.panels = build_panels(ctx, self._panel_kinds)
         layers.draw_static()

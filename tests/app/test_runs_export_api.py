@@ -13,7 +13,9 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 from hilare_core.cli import run as cli_run
+from hilare_core.controllers import Controller
 from hilare_core.disturbance import PROFILES
+from hilare_core.simulate import simulate
 
 
 def _csv_columns(text: str) -> dict[str, np.ndarray]:
@@ -126,12 +128,28 @@ def test_a_scenario_excludes_the_path_fields_and_errors_name_its_keys(client):
         "scenario.params.k9": {**ok, "params": {"k9": 1.0}},
         "scenario.format_version": {**ok, "format_version": 99},
         "scenario.colour": {**ok, "colour": "red"},
-        "scenario.controller": {**ok, "controller": {"name": "pure_pursuit"}},
+        "scenario.controller.name": {**ok, "controller": {"name": "stanley"}},
+        "scenario.controller.lookahead_mm": {
+            **ok,
+            "controller": {"name": "pure_pursuit", "lookahead_mm": -1},
+        },
     }
     for field, document in cases.items():
         response = client.post("/api/runs", json={"scenario": document})
         assert response.status_code == 422, field
         assert response.json()["detail"].startswith(f"{field}: "), response.text
+
+
+def test_a_scenarios_controller_drives_the_run(client, wait_for_status):
+    law = {"name": "pure_pursuit", "lookahead_mm": 70.0}
+    document = {"format_version": 1, "waypoints": [[0, 0], [300, 0]], "controller": law}
+    run = client.post("/api/runs", json={"scenario": document}).json()
+    record = wait_for_status(client, run["url"], "done")
+    assert record["controller"] == law
+    expected = simulate(
+        [[0, 0], [300, 0]], controller=Controller("pure_pursuit", {"lookahead_mm": 70.0})
+    )
+    assert record["metrics"] == expected.metrics
 
 
 def test_the_scene_as_a_scenario_and_back(client):

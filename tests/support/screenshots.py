@@ -32,9 +32,9 @@ LOOP_A = [i * 1.9 * math.pi / 24 for i in range(25)]  # most of a circle, still 
 
 
 def take_screenshots(out_dir: Path) -> list[Path]:
-    """The README's pictures: the So run in progress, a PRM plan around the obstacles, freehand
-    strokes, a word written with *Write*, a stored So run on the replay timeline, and two So
-    runs compared."""
+    """The README's pictures: the So run in progress, the Controllers tab with three laws'
+    robots driving the rectangle, a PRM plan around the obstacles, freehand strokes, a word
+    written with *Write*, a stored So run on the replay timeline, and two So runs compared."""
     out_dir.mkdir(parents=True, exist_ok=True)
     viewport = {"width": 800, "height": 600}
     with tempfile.TemporaryDirectory() as data_dir, serve(data_dir) as base, chromium() as browser:
@@ -57,6 +57,13 @@ def take_screenshots(out_dir: Path) -> list[Path]:
         paths = [out_dir / "so-run.png"]
         page.screenshot(path=paths[0])
         page.get_by_role("button", name="Stop").click()
+        wait_until(
+            lambda: (
+                http.get("api/runs", params={"limit": 1}).json()["runs"][0]["status"] == "cancelled"
+            ),
+            "the So run to stop",
+        )
+        paths.append(_compare_tab(page, http, out_dir))
         page.get_by_role("tab", name="Path").click()
         choose(page, "Preset", "prm")
         page.get_by_role("button", name="Load preset").click()
@@ -71,7 +78,7 @@ def take_screenshots(out_dir: Path) -> list[Path]:
         )
         page.wait_for_timeout(1500)
         paths.append(out_dir / "prm-plan.png")
-        page.screenshot(path=paths[1])
+        page.screenshot(path=paths[-1])
         paths.append(out_dir / "freehand-stroke.png")
         _freehand(page, http, paths[-1])
         paths.append(out_dir / "written-so.png")
@@ -147,6 +154,23 @@ def _written(page, http, path: Path) -> None:
     write.scroll_into_view_if_needed()
     page.wait_for_timeout(1500)  # let software WebGL draw it
     page.screenshot(path=path)
+
+
+def _compare_tab(page, http: httpx.Client, out_dir: Path) -> Path:
+    """Three laws compared on the rectangle, their robots part way round."""
+    rectangle = http.get("api/presets/rectangle").json()
+    scene = {"waypoints": rectangle["waypoints"], "start_pose": rectangle["start_pose"]}
+    assert http.put("api/scene", json=scene).status_code == 200
+    page.get_by_role("tab", name="Controllers", exact=True).click()
+    page.get_by_label("turn_then_go", exact=True).check()
+    page.get_by_role("button", name="Compare", exact=True).click()
+    wait_until(  # on the rectangle's second side
+        lambda: (p := node_position_mm(page, "/compare/robots/kanayama")) and p[1] > 320.0,
+        "the robots to be part way round",
+    )
+    path = out_dir / "compare-tab.png"
+    page.screenshot(path=path)
+    return path
 
 
 def main(argv: list[str] | None = None) -> int:
