@@ -99,7 +99,12 @@ async function refreshRuns() {
         button(actions, "Cancel", () => act("POST", `${run.url}/cancel`));
       }
       if (!["queued", "running", "paused"].includes(run.status)) {
-        button(actions, "Delete", () => act("DELETE", run.url));
+        const what = `the ${run.status} run ${run.id.slice(0, 6)} of ${run.created_at.slice(0, 19)}`;
+        button(actions, "Delete", () => {
+          if (window.confirm(`Delete ${what} and its logs? This cannot be undone.`)) {
+            act("DELETE", run.url);
+          }
+        });
       } else {
         active = true;
       }

@@ -67,6 +67,18 @@ def first_obstacle_hit(
     z = 0; it hits a prism when that stretch, seen from above, meets the footprint. The first
     hit is the one met nearest the top of the band (the ray descends onto the platform).
     """
+    hit = obstacle_hit(ray_origin_m, ray_direction_m, obstacles, height_mm)
+    return None if hit is None else hit[0]
+
+
+def obstacle_hit(
+    ray_origin_m,
+    ray_direction_m,
+    obstacles: Sequence[shapely.Geometry],
+    height_mm: float = OBSTACLE_HEIGHT_MM,
+) -> tuple[int, tuple[float, float]] | None:
+    """(index, (x, y) [mm] seen from above) of the first obstacle prism a scene ray meets (see
+    `first_obstacle_hit`), or None: the point is where the ray enters the prism."""
     if not obstacles:
         return None
     top = ground_point(ray_origin_m, ray_direction_m, height_mm)
@@ -78,7 +90,7 @@ def first_obstacle_hit(
         top = (float(origin[0]), float(origin[1]))
     stretch = shapely.LineString([top, bottom]) if top != bottom else shapely.Point(top)
     start = shapely.Point(top)
-    best, best_distance = None, math.inf
+    best, best_distance, best_point = None, math.inf, top
     for i, footprint in enumerate(obstacles):
         crossing = shapely.intersection(footprint, stretch)
         if crossing.is_empty:
@@ -86,7 +98,8 @@ def first_obstacle_hit(
         distance = shapely.distance(start, crossing)
         if distance < best_distance:
             best, best_distance = i, distance
-    return best
+            best_point = shapely.shortest_line(start, crossing).coords[1]
+    return None if best is None else (best, (float(best_point[0]), float(best_point[1])))
 
 
 def box_from_corners(a: Sequence[float], b: Sequence[float]) -> dict:

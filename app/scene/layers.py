@@ -34,7 +34,14 @@ SELECTED_COLOR = (240, 140, 30)
 MARGIN_COLOR = (235, 120, 90)
 TRAIL_COLOR = (220, 40, 60)
 RUN_PATH_COLOR = (120, 120, 130)
-PAST_TRAIL_COLOR = (150, 60, 200)
+# Stored runs shown together, in turn: (trail, its own path drawn faintly).
+PAST_RUN_COLORS = (
+    ((150, 60, 200), (200, 170, 225)),
+    ((0, 140, 140), (150, 205, 205)),
+    ((210, 110, 0), (235, 195, 150)),
+    ((60, 120, 40), (175, 205, 165)),
+    ((200, 50, 120), (230, 170, 200)),
+)
 TARGET_COLOR = (250, 180, 0)
 PENDING_COLOR = (240, 140, 30)
 START_COLOR = (30, 170, 80)
@@ -327,24 +334,27 @@ class SceneLayers:
                 point_shape="circle",
             )
 
-    def draw_past_trail(self, positions_mm: np.ndarray) -> None:
-        """A stored run's trail, (n, 2) positions [mm], thinned like a live one."""
+    def draw_past_run(
+        self, key: str, waypoints_mm, positions_mm: np.ndarray, colors: tuple
+    ) -> None:
+        """A stored run under /past/{key}: its own path, faint, and its trail, (n, 2) positions
+        [mm] thinned like a live one; `colors`: (trail, path), one of PAST_RUN_COLORS."""
+        trail_color, path_color = colors
+        self.band(f"/past/{key}/path", waypoints_mm, 2.0, path_color, z_mm=0.4)
         trail = Trail()
         trail.extend(positions_mm)
         self.scene.add_point_cloud(
-            "/past/trail",
+            f"/past/{key}/trail",
             to_scene(trail.points(), LINE_Z_MM * 1.2),
-            colors=PAST_TRAIL_COLOR,
+            colors=trail_color,
             point_size=TRAIL_DOT_MM / geometry.MM_PER_M,
             point_shape="circle",
         )
-        self.run_layer_drawn = True
 
-    def hide_past_trail(self) -> None:
+    def clear_past_runs(self) -> None:
         self.scene.remove_by_name("/past")
 
     def clear_run_layers(self) -> None:
-        """Remove the live run's layer and a past run's trail."""
+        """Remove the live run's layer (stored runs shown stay: they carry their own path)."""
         self.run_layer_drawn = False
         self.scene.remove_by_name("/run")
-        self.scene.remove_by_name("/past")

@@ -97,7 +97,7 @@ class LivePlayback:
     pose: Pose | None = None
     trail: Trail = field(default_factory=Trail)
     cross_track: PlotSeries = field(default_factory=PlotSeries)
-    velocity: PlotSeries = field(default_factory=PlotSeries)
+    velocity: PlotSeries = field(default_factory=PlotSeries)  # |v − v_r|, like the metric
     pose_dirty: bool = False
     plots_dirty: bool = False
     status_dirty: bool = False
@@ -122,7 +122,7 @@ class LivePlayback:
             self.trail.extend(pose.trail_xy_mm)
             self.cross_track.append(pose.t_s, pose.cross_track_error_mm)
             if pose.linear_velocity_error_mm_s is not None:
-                self.velocity.append(pose.t_s, pose.linear_velocity_error_mm_s)
+                self.velocity.append(pose.t_s, abs(pose.linear_velocity_error_mm_s))
             self.pose_dirty = self.plots_dirty = True
         elif event.record is not None:
             self.record = event.record

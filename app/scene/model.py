@@ -27,8 +27,9 @@ from hilare_core.paths import (
     validate_start_pose,
     validate_waypoints,
 )
-from hilare_core.planner import PlanResult, plan_path
+from hilare_core.planner import DEFAULT_MARGIN_MM, FreeSpace, PlanResult, plan_path
 from hilare_core.presets import get_preset
+from hilare_core.robot import EPUCK_RADIUS_MM
 
 MODES = ("waypoints", "obstacles", "plan")
 OBSTACLE_SHAPES = ("box", "polygon")
@@ -307,17 +308,21 @@ class SceneModel:
         """Apply a scene click (a ray in scene metres) by the mode's rules; returns what it did.
 
         A click that meets an obstacle selects it in Obstacles mode (when no shape is being
-        drawn) and is ignored in the other modes; it never adds a waypoint. Ground clicks off the
-        platform are ignored. Raises InputError for a click that completes a bad shape.
+        drawn), is refused in Plan mode and ignored in Waypoints mode; it never adds a waypoint.
+        Ground clicks off the platform are ignored. Raises InputError, changing nothing, for a
+        click that completes a bad shape or a Plan start or goal where the robot cannot be.
         """
         with self._lock:
             s = self._state
             footprints = list(s.obstacle_map.geometries)
-            hit = geometry.first_obstacle_hit(ray_origin_m, ray_direction_m, footprints)
+            hit_point = geometry.obstacle_hit(ray_origin_m, ray_direction_m, footprints)
+            hit = None if hit_point is None else hit_point[0]
             ground = geometry.ground_point(ray_origin_m, ray_direction_m)
             if s.mode == "obstacles" and hit is not None and not s.pending:
                 self._set([EDIT], selected=None if s.selected == hit else hit)
                 return f"selected obstacle {hit}" if s.selected != hit else "deselected"
+            if s.mode == "plan" and hit_point is not None:
+                return self._plan_click(hit_point[1])  # refused: says how deep inside
             if hit is not None:
                 return f"ignored: on obstacle {hit}"
             if ground is None or not geometry.inside_bounds(ground, s.bounds):
@@ -360,8 +365,13 @@ class SceneModel:
         )
 
     def _plan_click(self, ground: tuple[float, float]) -> str:
+        """The Plan start, else the goal; InputError (the planner's, e.g. "start: (500, 600)
+        is inside obstacles[0], …") if the robot's centre cannot be there."""
         s = self._state
-        if s.plan_start is None or s.plan_goal is not None:
+        is_start = s.plan_start is None or s.plan_goal is not None
+        free = FreeSpace(s.obstacle_map, EPUCK_RADIUS_MM, DEFAULT_MARGIN_MM)
+        free.require_free(np.round(ground, 1), "start" if is_start else "goal")
+        if is_start:
             self._set([EDIT], plan_start=ground, plan_goal=None)
             return "plan start"
         self._set([EDIT], plan_goal=ground)

@@ -6,9 +6,10 @@ from collections.abc import Callable
 
 import viser
 
-from app.scene.model import EDIT, MODE, MODES, SceneState
+from app.scene.model import EDIT, MODE, MODES, PATH, SceneState
 from app.scene.panels import Panel, PanelContext
-from app.scene.panels.controls import actions, button, guarded, notify
+from app.scene.panels.controls import actions, button, notify
+from app.scene.panels.uploads import UploadToasts
 from hilare_core.presets import preset_names
 
 
@@ -56,6 +57,7 @@ class PathPanel(Panel):
                 mime_type=".json,.csv,application/json,text/csv",
             )
             upload.on_upload(self._on_upload)
+            self._uploads = UploadToasts(ctx.server)
         with gui.add_folder("Obstacles", visible=False) as self.obstacle_folder:
             actions(
                 gui,
@@ -79,7 +81,7 @@ class PathPanel(Panel):
             button(gui, "Plan", self._on_plan, icon=viser.Icon.ROUTE_2)
 
     def on_model_change(self, state: SceneState, changed: frozenset) -> None:
-        if EDIT in changed or MODE in changed:
+        if changed & {EDIT, MODE, PATH}:  # PATH: the waypoint count
             self.waypoint_folder.visible = state.mode == "waypoints"
             self.obstacle_folder.visible = state.mode == "obstacles"
             self.plan_folder.visible = state.mode == "plan"
@@ -95,7 +97,7 @@ class PathPanel(Panel):
             n = self.ctx.model.load_file(uploaded.name, uploaded.content)
             notify(event.client, "Waypoints loaded", f"{n} waypoints from {uploaded.name}")
 
-        guarded(event, load)
+        self._uploads.guarded(event, load)
 
     def _on_plan(self, event) -> None:
         result = self.ctx.model.plan(samples=int(self.samples.value))

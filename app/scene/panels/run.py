@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import viser
 import viser.uplot
@@ -9,65 +11,84 @@ import viser.uplot
 from app.errors import Conflict
 from app.jobs import ACTIVE_STATUSES, FINAL_STATUSES, JobStatus
 from app.playback import Pose
-from app.records import RunSummary
-from app.runs import MAX_SPEED, MIN_SPEED
+from app.records import RunRecord, RunSummary
+from app.runs import MAX_SPEED, MIN_SPEED, RunEvent
+from app.scene.model import PATH, SceneState
 from app.scene.panels import Panel, PanelContext
+from app.scene.panels.charts import CHART_COMMON, axes, plot_data, scales, y_range
 from app.scene.panels.controls import actions, button
 from app.scene.panels.gains import GainsPanel
 
 SPEED_MAX_GUI = 50
 DEFAULT_SPEED = 10
-
-
-def plot_data(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """uPlot data of at least 2 points: an empty series becomes a flat placeholder (an empty
-    chart loses its x scale for good), a single point is doubled."""
-    if len(x) == 0:
-        return np.array([0.0, 1.0]), np.zeros(2)
-    return (np.repeat(x, 2), np.repeat(y, 2)) if len(x) == 1 else (x, y)
+NO_RUN = "No run on this path yet: press **Run**."
+# Smallest y span of the live charts [mm] and [mm/s] (see charts.y_range).
+MIN_SPAN = 1.0
 
 
 def _fmt(value: float | None, unit: str, digits: int = 2) -> str:
     return "–" if value is None else f"{value:.{digits}f} {unit}"
 
 
-def live_text(status: str, pose: Pose) -> str:
-    """The metrics line of a run while it plays."""
+def path_name(preset: str | None, n_waypoints: int) -> str:
+    """A run's path as the panels name it: its preset, else "N waypoints"."""
+    return preset or f"{n_waypoints} waypoints"
+
+
+def run_title(record: RunRecord) -> str:
+    """Which run a panel shows: "run e5c572 · gui · so · **done**"."""
+    name = path_name(record.preset, len(record.waypoints))
+    return f"run {record.id[:6]} · {record.source} · {name} · **{record.status}**"
+
+
+def live_text(pose: Pose) -> str:
+    """The metrics of a run while it plays; waypoint 0 is the start, so a 43-point path is
+    driven through waypoints 1 to 42."""
+    target = min(pose.waypoint_index, pose.n_waypoints - 1)
+    velocity_error = pose.linear_velocity_error_mm_s
     return (
-        f"**{status}** · {pose.t_s:.1f} s · waypoint {pose.waypoint_index} of "
-        f"{pose.n_waypoints - 1}\n\n"
+        f"{pose.t_s:.1f} s · heading to waypoint {target} of {pose.n_waypoints - 1} "
+        "(0 is the start)\n\n"
         f"cross-track error {_fmt(pose.cross_track_error_mm, 'mm')} "
         f"(avg {_fmt(pose.avg_cross_track_error_mm, 'mm')})\n\n"
-        f"velocity error {_fmt(pose.linear_velocity_error_mm_s, 'mm/s')} "
+        f"velocity error |v − v_r| "
+        f"{_fmt(None if velocity_error is None else abs(velocity_error), 'mm/s')} "
         f"(avg {_fmt(pose.avg_linear_velocity_error_mm_s, 'mm/s')})"
     )
 
 
 def final_text(record: RunSummary) -> str:
-    """The status and metrics of a run that has ended."""
+    """The metrics of a run that has ended (its error if it failed)."""
     metrics = record.metrics
-    head = f"**{record.status}**" + (f": {record.error}" if record.error else "")
+    head = f"error: {record.error}" if record.error else ""
     if not metrics:
         return head
     reached = "reached the goal" if metrics["reached_goal"] else "did not reach the goal"
     return (
-        f"{head} · {metrics['duration_s']:.1f} s, {reached}\n\n"
+        f"{metrics['duration_s']:.1f} s, {reached}\n\n"
         f"avg cross-track error **{metrics['avg_cross_track_error_mm']:.3f} mm** "
-        f"(max {metrics['max_cross_track_error_mm']:.2f})\n\n"
-        f"avg velocity error **{metrics['avg_linear_velocity_error_mm_s']:.3f} mm/s** "
-        f"(command {metrics['avg_command_velocity_error_mm_s']:.3f})\n\n"
+        f"(max {metrics['max_cross_track_error_mm']:.2f} mm)\n\n"
+        f"avg velocity error |v − v_r| **{metrics['avg_linear_velocity_error_mm_s']:.3f} mm/s** "
+        f"(command {metrics['avg_command_velocity_error_mm_s']:.3f} mm/s)\n\n"
         f"path {metrics['path_length_mm']:.0f} mm, travelled "
         f"{metrics['distance_travelled_mm']:.0f} mm"
     )
 
 
 class RunPanel(Panel):
+    """Shows one run at a time, the one the scene plays (a browser's or a REST realtime run),
+    and names it; its text, plots and downloads all refer to it. A path edit while no run
+    plays clears it. Run is disabled from the press until the run has ended."""
+
     title = "Run"
 
     def __init__(self, ctx: PanelContext) -> None:
         super().__init__(ctx)
         gui = ctx.gui
-        self.shown_run: str | None = None  # the run the downloads and metrics refer to
+        self._lock = threading.Lock()
+        self.shown_run: str | None = None  # the run the text, plots and downloads refer to
+        self._submitted: str | None = None  # this tab's run, until it ends
+        self._submitting = False
         self.speed = gui.add_slider(
             "Speed [×]",
             min=int(MIN_SPEED),
@@ -82,19 +103,26 @@ class RunPanel(Panel):
         self.stop_button = button(
             gui, "Stop", self._on_stop, icon=viser.Icon.PLAYER_STOP, disabled=True
         )
-        self.metrics = gui.add_markdown("No run yet: draw or load a path, then press **Run**.")
-        series = (
-            viser.uplot.Series(label="t [s]"),
-            viser.uplot.Series(label="", stroke="#dc283c", width=1.5),
-        )
-        common: dict = dict(scales={"x": {"time": False}}, aspect=2.0, legend={"show": False})
+        self.metrics = gui.add_markdown(NO_RUN)
         empty = plot_data(np.zeros(0), np.zeros(0))
-        self.cte_plot = gui.add_uplot(empty, series, title="Cross-track error [mm]", **common)
+        self._ranges = {"cte": y_range(empty[1], MIN_SPAN), "velocity": y_range(empty[1], 1.0)}
+        self.cte_plot = gui.add_uplot(
+            empty,
+            (viser.uplot.Series(label="t [s]"), viser.uplot.Series(stroke="#dc283c", width=1.5)),
+            title="Cross-track error [mm]",
+            scales=scales(self._ranges["cte"]),
+            axes=axes("t [s]", "mm"),
+            aspect=2.0,
+            **CHART_COMMON,
+        )
         self.velocity_plot = gui.add_uplot(
             empty,
-            (series[0], viser.uplot.Series(label="", stroke="#2864dc", width=1.5)),
-            title="Linear velocity error [mm/s]",
-            **common,
+            (viser.uplot.Series(label="t [s]"), viser.uplot.Series(stroke="#2864dc", width=1.5)),
+            title="Linear velocity error |v − v_r| [mm/s]",
+            scales=scales(self._ranges["velocity"]),
+            axes=axes("t [s]", "mm/s"),
+            aspect=2.0,
+            **CHART_COMMON,
         )
         self.download = actions(
             gui,
@@ -106,42 +134,89 @@ class RunPanel(Panel):
         )
         self.download.visible = False
 
-    def show_record(self, record: RunSummary) -> None:
-        """Refer the metrics and the downloads to this finished run."""
-        if record.log_rows is not None:
-            self.shown_run = record.id
-            self.download.visible = True
-        self.metrics.content = final_text(record)
+    def start(self) -> None:
+        self.ctx.runs.subscribe(self._on_run_event)
+
+    def stop(self) -> None:
+        self.ctx.runs.unsubscribe(self._on_run_event)
+
+    def on_model_change(self, state: SceneState, changed: frozenset) -> None:
+        """A new path: the results of a run on the old one no longer apply."""
+        if PATH in changed and self.ctx.publisher.idle():
+            with self._lock:
+                if self.shown_run is not None:
+                    self.shown_run = None
+                    self.download.visible = False
+                    self.metrics.content = NO_RUN
+                    self._show_plots(plot_data(np.zeros(0), np.zeros(0)), "cte")
+                    self._show_plots(plot_data(np.zeros(0), np.zeros(0)), "velocity")
 
     def tick(self) -> None:
-        """The followed run's plots, buttons and metrics, when they changed."""
+        """The followed run's name, plots, buttons and metrics, when they changed."""
         update = self.ctx.publisher.take_plot_update()
         if update is None:
             return
-        self.cte_plot.data = plot_data(*update.cross_track)
-        self.velocity_plot.data = plot_data(*update.velocity)
         record, status = update.record, update.record.status
-        if update.status_changed:
-            self.pause_button.disabled = self.stop_button.disabled = status not in ACTIVE_STATUSES
-            self.pause_button.label = "Resume" if status == JobStatus.PAUSED else "Pause"
-        if status in FINAL_STATUSES:
+        with self._lock:
+            self.shown_run = record.id
+            self._show_plots(plot_data(*update.cross_track), "cte")
+            self._show_plots(plot_data(*update.velocity), "velocity")
             if update.status_changed:
-                self.show_record(record)
+                active = status in ACTIVE_STATUSES
+                self.pause_button.disabled = self.stop_button.disabled = not active
+                self.pause_button.label = "Resume" if status == JobStatus.PAUSED else "Pause"
+                self.download.visible = status in FINAL_STATUSES and record.log_rows is not None
+                self._enable_run()
+            if status in FINAL_STATUSES:
+                body = final_text(record)
             else:
-                self.metrics.content = final_text(record)
-        elif update.pose is not None:
-            self.metrics.content = live_text(status, update.pose)
+                body = "" if update.pose is None else live_text(update.pose)
+            self.metrics.content = run_title(record) + (f"\n\n{body}" if body else "")
+
+    def _show_plots(self, data: tuple[np.ndarray, ...], which: str) -> None:
+        plot = self.cte_plot if which == "cte" else self.velocity_plot
+        plot.data = data
+        wanted = y_range(data[1], MIN_SPAN)
+        if wanted != self._ranges[which]:  # a new scale rebuilds the chart: only on change
+            self._ranges[which] = wanted
+            plot.scales = scales(wanted)
+
+    def _enable_run(self) -> None:
+        """Run is enabled when no run plays and this tab's last run has ended (lock held)."""
+        self.run_button.disabled = (
+            self._submitting or self._submitted is not None or not self.ctx.publisher.idle()
+        )
+
+    def _on_run_event(self, event: RunEvent) -> None:
+        if event.kind in ("finished", "deleted"):
+            with self._lock:
+                if event.job_id == self._submitted:
+                    self._submitted = None
+                    self._enable_run()
 
     def _on_run(self, event) -> None:
-        state = self.ctx.model.snapshot()
-        self.ctx.runs.submit(
-            [list(p) for p in state.waypoints],
-            start_pose=state.start_pose,
-            params=self.ctx.panel(GainsPanel).params(),
-            realtime=True,
-            speed=float(self.speed.value),
-            source="gui",
-        )
+        with self._lock:
+            if self.run_button.disabled or self._submitting:
+                raise Conflict("a run is playing: Stop it, or wait for its end")
+            self._submitting = self.run_button.disabled = True  # no second click, no duplicate
+        submitted = None
+        try:
+            state = self.ctx.model.snapshot()
+            submitted = self.ctx.runs.submit(
+                [list(p) for p in state.waypoints],
+                start_pose=state.start_pose,
+                params=self.ctx.panel(GainsPanel).params(),
+                realtime=True,
+                speed=float(self.speed.value),
+                source="gui",
+            )
+        finally:
+            with self._lock:  # a run that ended already has had its "finished" event
+                self._submitting = False
+                if submitted is not None:
+                    if self.ctx.runs.get(submitted.id).status in ACTIVE_STATUSES:
+                        self._submitted = submitted.id
+                self._enable_run()
 
     def _on_pause(self, event) -> None:
         run_id, status = self.ctx.publisher.followed()

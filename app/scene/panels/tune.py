@@ -12,9 +12,9 @@ from app.errors import Conflict
 from app.jobs import ACTIVE_STATUSES, JobEvent, JobStatus
 from app.records import FrontPoint, TuneRecord
 from app.scene.panels import Panel, PanelContext
+from app.scene.panels.charts import CHART_COMMON, axes, plot_data
 from app.scene.panels.controls import button, notify
 from app.scene.panels.gains import GainsPanel
-from app.scene.panels.run import plot_data
 
 DEFAULT_TUNE_EVALUATIONS = 400
 TUNE_PARTICLES = 20
@@ -26,7 +26,7 @@ class TunePanel(Panel):
     def __init__(self, ctx: PanelContext) -> None:
         super().__init__(ctx)
         gui = ctx.gui
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()  # setting the front choice calls _on_pick here
         self._job: str | None = None  # the tuning job the tab shows
         self._front: list[FrontPoint] = []
         self.evaluations = gui.add_number(
@@ -41,22 +41,30 @@ class TunePanel(Panel):
         self.progress = gui.add_progress_bar(0.0)
         self.status = gui.add_markdown("Tunes k1, k2, k3, v_max, ω_max on the current path.")
         self.front_plot = gui.add_uplot(
-            plot_data(np.zeros(0), np.zeros(0)),
+            plot_data(np.zeros(0), np.zeros(0), np.zeros(0)),
             (
-                viser.uplot.Series(label="cross-track [mm]"),
+                viser.uplot.Series(label="avg cross-track error [mm]"),
                 viser.uplot.Series(
-                    label="velocity err [mm/s]",
+                    label="avg velocity error [mm/s]",
                     stroke="#8c3cc8",
                     width=1,
                     points={"show": True, "size": 6},
                 ),
+                viser.uplot.Series(  # the picked point: NaN elsewhere, which uPlot skips
+                    label="picked",
+                    stroke="#f0a000",
+                    width=0,
+                    points={"show": True, "size": 13, "fill": "#f0a000"},
+                ),
             ),
             title="Pareto front: velocity vs cross-track error",
             scales={"x": {"time": False}},
-            aspect=1.4,
-            legend={"show": False},
+            axes=axes("avg cross-track error [mm]", "avg |v − v_r| [mm/s]"),
+            aspect=1.2,
+            **CHART_COMMON,
         )
         self.front_choice = gui.add_dropdown("Front point", ["–"], disabled=True)
+        self.front_choice.on_update(self._on_pick)
         self.use_point_button = button(gui, "Use these gains", self._on_use_point, disabled=True)
 
     def start(self) -> None:
@@ -91,11 +99,32 @@ class TunePanel(Panel):
         if not front:
             return
         objectives = np.array([list(p.objectives.values()) for p in front])
-        self.front_plot.data = plot_data(objectives[:, 0], objectives[:, 1])
         self.front_choice.options = [
             f"{i + 1}: {f[0]:.2f} mm, {f[1]:.2f} mm/s" for i, f in enumerate(objectives)
         ]
         self.front_choice.disabled = self.use_point_button.disabled = False
+        self._show_picked()
+
+    def picked(self) -> int | None:
+        """Index of the front point chosen in the dropdown, or None."""
+        head = self.front_choice.value.split(":")[0]
+        return int(head) - 1 if head.isdigit() and int(head) <= len(self._front) else None
+
+    def _on_pick(self, event) -> None:
+        with self._lock:
+            self._show_picked()
+
+    def _show_picked(self) -> None:
+        """The front, with the chosen point marked."""
+        front = self._front
+        if not front:
+            return
+        objectives = np.array([list(p.objectives.values()) for p in front])
+        marker = np.full(len(front), np.nan)
+        index = self.picked()
+        if index is not None:
+            marker[index] = objectives[index, 1]
+        self.front_plot.data = plot_data(objectives[:, 0], objectives[:, 1], marker)
 
     def _on_tune(self, event) -> None:
         state = self.ctx.model.snapshot()
@@ -116,7 +145,9 @@ class TunePanel(Panel):
 
     def _on_use_point(self, event) -> None:
         with self._lock:
-            index = int(self.front_choice.value.split(":")[0]) - 1
+            index = self.picked()
+            if index is None:
+                raise Conflict("pick a point of the front first")
             params = self._front[index].params
         self.ctx.panel(GainsPanel).set_gains(params)
         notify(event.client, "Gains set", "from the Pareto front; press Run to try them")
