@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from app.scene.layers import OBSTACLE_COLOR, SELECTED_COLOR, SceneLayers
+from app.scene.layers import OBSTACLE_COLOR, PAST_RUN_COLORS, SELECTED_COLOR, SceneLayers
 from app.scene.model import SceneState
 from hilare_core.maps import DEFAULT_PLATFORM_MM, ObstacleMap, parse_map
 from tests.support.server import free_port
@@ -118,9 +118,14 @@ def test_the_newest_trail_chunk_grows_in_place(layers):
     assert np.allclose(first.points[:, 0], [0.0, 0.01, 0.02], atol=1e-4)  # float16
 
 
-def test_a_past_trail_is_drawn_and_hidden(layers):
-    layers.draw_past_trail(np.array([[0.0, 0.0], [100.0, 0.0], [200.0, 0.0]]))
-    trail = node(layers, "/past/trail")
+def test_a_past_run_is_drawn_over_its_own_path_and_outlives_a_new_live_run(layers):
+    layers.draw_past_run(
+        "r1", WAYPOINTS, np.array([[0.0, 0.0], [100.0, 0.0], [200.0, 0.0]]), PAST_RUN_COLORS[0]
+    )
+    trail = node(layers, "/past/r1/trail")
     assert np.allclose(trail.points[:, 0], [0.0, 0.1, 0.2], atol=1e-3)  # float16
-    layers.hide_past_trail()
-    assert node(layers, "/past/trail") is None
+    assert node(layers, "/past/r1/path") is not None
+    layers.start_run_layer(WAYPOINTS, d_t_mm=27.0, own_path=True)
+    assert node(layers, "/past/r1/trail") is trail
+    layers.clear_past_runs()
+    assert node(layers, "/past/r1/trail") is None and node(layers, "/past/r1/path") is None

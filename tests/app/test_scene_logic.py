@@ -271,7 +271,8 @@ def test_plan_mode_clicks_set_start_then_goal_and_plan_replaces_the_waypoints():
     model = model_with_box()
     click_at(model, 100, 100)
     model.set_mode("plan")
-    assert click_at(model, 450, 450) == "ignored: on obstacle 0"
+    with pytest.raises(InputError, match=r"start: \(450, 450\) is inside obstacles\[0\]"):
+        click_at(model, 450, 450)
     assert click_at(model, 300, 300) == "plan start"
     assert click_at(model, 650, 650) == "plan goal"
     result = model.plan(samples=300)
@@ -290,9 +291,10 @@ def test_a_failed_plan_leaves_the_waypoints_untouched():
     click_at(model, 800, 800)
     model.set_mode("plan")
     click_at(model, 300, 300)
-    click_at(model, 420, 380)  # within the clearance of the box
-    with pytest.raises(InputError, match="goal"):
-        model.plan()
+    with pytest.raises(InputError, match=r"goal: \(420, 380\) is 20\.0 mm from obstacles\[0\]"):
+        click_at(model, 420, 380)  # within the clearance of the box: refused at once
+    with pytest.raises(InputError, match="samples"):
+        model.plan(samples=0)
     assert model.document()["waypoints"] == [[100, 100], [800, 800]]
 
 
@@ -503,6 +505,7 @@ def test_playback_follows_the_newest_realtime_run():
     assert not playback.apply(RunEvent("pose", "other", pose=_pose(0.2, 90)))
     assert playback.pose.x_mm == 20
     assert len(playback.cross_track) == 2 and len(playback.velocity) == 1
+    assert playback.velocity.arrays()[1].tolist() == [1.0]  # |v − v_r| of an error of −1 mm/s
     assert playback.apply(RunEvent("finished", "a", record.model_copy(update={"status": "done"})))
     assert playback.status == "done"
     assert playback.apply(RunEvent("started", "b", record.model_copy(update={"id": "b"})))

@@ -73,14 +73,20 @@ def test_run_plays_the_drawn_path_with_the_panels_gains(scene, client, wait_unti
     assert total == 1 and records[0].source == "gui" and records[0].realtime
     record = scene.runs.get(records[0].id)
     assert record.params["v_r_mm_s"] == 45.0 and record.speed == 50.0
-    wait_until(lambda: run.metrics.content.startswith("**done**"), "the metrics of the run")
+    title = f"run {record.id[:6]} · gui · 2 waypoints · **done**"
+    wait_until(lambda: run.metrics.content.startswith(title), "the named metrics of the run")
     assert run.download.visible and run.shown_run == record.id
     assert run.pause_button.disabled and run.stop_button.disabled
+    wait_until(lambda: not run.run_button.disabled, "Run enabled again")
     past = next(p for p in scene.panels if isinstance(p, PastRunsPanel))
     wait_until(lambda: any(record.id[:6] in o for o in past.choice.options), "the runs list")
     past.choice.value = next(o for o in past.choice.options if record.id[:6] in o)
+    assert " 2 waypoints gui done " in past.choice.value
     press(past.show_button)
-    assert scene.server.scene.get_handle_by_name("/past/trail") is not None
+    assert scene.server.scene.get_handle_by_name(f"/past/{record.id}/trail") is not None
+    assert scene.server.scene.get_handle_by_name(f"/past/{record.id}/path") is not None
+    assert past.shown.content.startswith(f"**purple** trail: run {record.id[:6]} · gui")
+    assert "avg cross-track error **" in past.shown.content
 
 
 def test_a_tuning_front_fills_the_choice_and_its_gains_can_be_used(scene):

@@ -19,3 +19,11 @@ def press(handle, value: str | None = None) -> None:
 def headless_server(port: int) -> viser.ViserServer:
     """A viser server on 127.0.0.1 that no browser opens."""
     return viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
+
+
+def enter(handle, value) -> None:
+    """Set an input's value as a client typing it would: the callbacks run here, in order,
+    with `event.client` None."""
+    handle._impl.value = value
+    for callback in list(handle._impl.update_cb):
+        callback(GuiEvent(client=None, client_id=None, target=handle))

@@ -24,10 +24,14 @@ def plot_data(x: np.ndarray, *ys: np.ndarray) -> tuple[np.ndarray, ...]:
     return (x, *ys)
 
 
+# Round numbers for the top of a y axis, × 10^k.
+MANTISSAS = (1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+
+
 def nice_ceil(value: float) -> float:
-    """The smallest 1, 2 or 5 × 10^k that is >= value (> 0)."""
+    """The smallest of MANTISSAS × 10^k that is >= value (> 0)."""
     exponent = math.floor(math.log10(value))
-    for mantissa in (1.0, 2.0, 5.0, 10.0):
+    for mantissa in MANTISSAS:
         nice = mantissa * 10.0**exponent
         if nice >= value * (1 - 1e-12):
             return nice
@@ -35,8 +39,8 @@ def nice_ceil(value: float) -> float:
 
 
 def y_range(y: np.ndarray, min_span: float) -> tuple[float, float]:
-    """(low, high) of a y axis showing every value of y: from 0 (or a 1-2-5 number below the
-    lowest negative value) to a 1-2-5 number at least 5 % above the highest and at least
+    """(low, high) of a y axis showing every value of y: from 0 (or a round number below the
+    lowest negative value) to a round number at least 5 % above the highest and at least
     min_span, so that a tiny range does not label several ticks with the same rounded number."""
     lowest = min(0.0, float(np.min(y))) if len(y) else 0.0
     highest = max(0.0, float(np.max(y))) if len(y) else 0.0

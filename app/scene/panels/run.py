@@ -88,6 +88,7 @@ class RunPanel(Panel):
         self._lock = threading.Lock()
         self.shown_run: str | None = None  # the run the text, plots and downloads refer to
         self._submitted: str | None = None  # this tab's run, until it ends
+        self._dismissed: str | None = None  # an ended run cleared by a path edit
         self._submitting = False
         self.speed = gui.add_slider(
             "Speed [×]",
@@ -145,7 +146,7 @@ class RunPanel(Panel):
         if PATH in changed and self.ctx.publisher.idle():
             with self._lock:
                 if self.shown_run is not None:
-                    self.shown_run = None
+                    self._dismissed, self.shown_run = self.shown_run, None
                     self.download.visible = False
                     self.metrics.content = NO_RUN
                     self._show_plots(plot_data(np.zeros(0), np.zeros(0)), "cte")
@@ -158,6 +159,8 @@ class RunPanel(Panel):
             return
         record, status = update.record, update.record.status
         with self._lock:
+            if record.id == self._dismissed:  # a late update of the run the edit cleared
+                return
             self.shown_run = record.id
             self._show_plots(plot_data(*update.cross_track), "cte")
             self._show_plots(plot_data(*update.velocity), "velocity")
