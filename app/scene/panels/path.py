@@ -9,7 +9,7 @@ import viser
 from app.scene.model import EDIT, MODE, MODES, PATH, SceneState
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.controls import actions, button, notify
-from app.scene.panels.uploads import UploadToasts
+from app.scene.panels.uploads import guarded_upload
 from hilare_core.presets import preset_names
 
 
@@ -57,7 +57,6 @@ class PathPanel(Panel):
                 mime_type=".json,.csv,application/json,text/csv",
             )
             upload.on_upload(self._on_upload)
-            self._uploads = UploadToasts(ctx.server)
         with gui.add_folder("Obstacles", visible=False) as self.obstacle_folder:
             actions(
                 gui,
@@ -97,7 +96,7 @@ class PathPanel(Panel):
             n = self.ctx.model.load_file(uploaded.name, uploaded.content)
             notify(event.client, "Waypoints loaded", f"{n} waypoints from {uploaded.name}")
 
-        self._uploads.guarded(event, load)
+        guarded_upload(event, load)
 
     def _on_plan(self, event) -> None:
         result = self.ctx.model.plan(samples=int(self.samples.value))
