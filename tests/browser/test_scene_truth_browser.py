@@ -42,8 +42,9 @@ def field(page, label: str):
 def test_the_hint_counts_the_waypoints_after_every_click(page, http):
     for n, point in enumerate([(300.0, 500.0), (600.0, 800.0), (400.0, 1100.0)], start=1):
         click_ground(page, point)
-        wait_until(lambda n=n: page.get_by_text(f"Waypoints · {n} waypoints ·").count(), f"{n}")
-    assert len(waypoints(http)) == 3
+        wait_until(lambda n=n: len(waypoints(http)) == n, f"waypoint {n}")
+        hint = page.get_by_text(f"Waypoints · {n} waypoints ·")
+        wait_until(hint.count, f"the hint saying {n} waypoints")
 
 
 def test_the_run_tab_names_its_run_and_forgets_it_on_a_new_path(page, http):
@@ -132,8 +133,8 @@ def test_a_refused_upload_does_not_claim_it_was_uploaded(page, tmp_path):
     with contextlib.suppress(PlaywrightError):
         toast.hover(timeout=5000)
     wait_until(refusal.count, "the refusal")
-    wait_until(lambda: toast.count() == 0, "the success toast closed")
-    assert page.get_by_text("File uploaded successfully.").count() == 0
+    success = page.get_by_text("File uploaded successfully.")
+    wait_until(lambda: toast.count() == 0 and success.count() == 0, "the success toast closed")
     assert page.get_by_text("x_mm: must be a number").count()
 
 

@@ -17,7 +17,8 @@ from viser._messages import RunJavascriptMessage
 
 from app.scene.panels.controls import REFUSED, notify
 
-# Closes the upload toast of file NAME once it says it succeeded (it may not be drawn yet).
+# Closes the upload toast of file NAME whenever it says it succeeded, for 5 s: it may not be
+# drawn yet, and the client's last progress update may draw it again after a close.
 CLOSE_UPLOAD_TOAST_JS = """
 const title = "Uploading " + NAME + " (", end = Date.now() + 5000;
 const sweep = () => {
@@ -25,7 +26,6 @@ const sweep = () => {
     const text = toast.innerText;
     if (text.includes(title) && text.includes("File uploaded successfully.")) {
       toast.querySelector(".mantine-Notification-closeButton")?.click();
-      return;
     }
   }
   if (Date.now() < end) setTimeout(sweep, 25);
