@@ -40,7 +40,7 @@ def field(page, label: str):
 
 
 def test_the_hint_counts_the_waypoints_after_every_click(page, http):
-    for n, point in enumerate([(300.0, 500.0), (600.0, 800.0), (400.0, 1100.0)], start=1):
+    for n, point in enumerate([(300.0, 500.0), (600.0, 800.0), (750.0, 450.0)], start=1):
         click_ground(page, point)
         wait_until(lambda n=n: len(waypoints(http)) == n, f"waypoint {n}")
         hint = page.get_by_text(f"Waypoints · {n} waypoints ·")
