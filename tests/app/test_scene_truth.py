@@ -13,7 +13,6 @@ import pytest
 from app.playback import Pose
 from app.records import FrontPoint
 from app.scene.geometry import MM_PER_M
-from app.scene.panels.charts import y_range
 from app.scene.panels.gains import GainsPanel
 from app.scene.panels.past_runs import NONE_SHOWN, PastRunsPanel
 from app.scene.panels.path import PathPanel
@@ -137,13 +136,6 @@ def test_a_refused_gain_goes_back_to_its_last_valid_value(scene):
         assert k1.value == unfinished and gains.params()["k1"] == 0.03
     press(gains.reset_button)
     assert k1.value == "0.0247" and gains.changed.content == "All gains are the paper's."
-
-
-def test_chart_ranges_have_a_round_top_above_the_data_and_a_least_span():
-    assert y_range(np.zeros(0), 1.0) == (0.0, 1.0)
-    assert y_range(np.array([0.0, 1e-4]), 1.0) == (0.0, 1.0)  # not two ticks both "0"
-    assert y_range(np.array([0.5, 26.75]), 1.0) == (0.0, 30.0)  # 26.75 × 1.05 = 28.09
-    assert y_range(np.array([-3.0, 2.0]), 1.0) == (-4.0, 2.5)  # 3.15 → 4, 2.1 → 2.5
 
 
 def test_the_pareto_chart_marks_the_picked_point(scene):

@@ -15,14 +15,14 @@ from app.records import RunRecord, RunSummary
 from app.runs import MAX_SPEED, MIN_SPEED, RunEvent
 from app.scene.model import PATH, SceneState
 from app.scene.panels import Panel, PanelContext
-from app.scene.panels.charts import CHART_COMMON, axes, plot_data, scales, y_range
+from app.scene.panels.charts import CHART_COMMON, axes, plot_data, scales
 from app.scene.panels.controls import actions, button
 from app.scene.panels.gains import GainsPanel
 
 SPEED_MAX_GUI = 50
 DEFAULT_SPEED = 10
 NO_RUN = "No run on this path yet: press **Run**."
-# Smallest y span of the live charts [mm] and [mm/s] (see charts.y_range).
+# Smallest y span of the live charts [mm] and [mm/s] (see charts.scales).
 MIN_SPAN = 1.0
 
 
@@ -106,12 +106,11 @@ class RunPanel(Panel):
         )
         self.metrics = gui.add_markdown(NO_RUN)
         empty = plot_data(np.zeros(0), np.zeros(0))
-        self._ranges = {"cte": y_range(empty[1], MIN_SPAN), "velocity": y_range(empty[1], 1.0)}
         self.cte_plot = gui.add_uplot(
             empty,
             (viser.uplot.Series(label="t [s]"), viser.uplot.Series(stroke="#dc283c", width=1.5)),
             title="Cross-track error [mm]",
-            scales=scales(self._ranges["cte"]),
+            scales=scales(MIN_SPAN),
             axes=axes("t [s]", "mm"),
             aspect=2.0,
             **CHART_COMMON,
@@ -120,7 +119,7 @@ class RunPanel(Panel):
             empty,
             (viser.uplot.Series(label="t [s]"), viser.uplot.Series(stroke="#2864dc", width=1.5)),
             title="Linear velocity error |v − v_r| [mm/s]",
-            scales=scales(self._ranges["velocity"]),
+            scales=scales(MIN_SPAN),
             axes=axes("t [s]", "mm/s"),
             aspect=2.0,
             **CHART_COMMON,
@@ -149,8 +148,9 @@ class RunPanel(Panel):
                     self._dismissed, self.shown_run = self.shown_run, None
                     self.download.visible = False
                     self.metrics.content = NO_RUN
-                    self._show_plots(plot_data(np.zeros(0), np.zeros(0)), "cte")
-                    self._show_plots(plot_data(np.zeros(0), np.zeros(0)), "velocity")
+                    self.cte_plot.data = self.velocity_plot.data = plot_data(
+                        np.zeros(0), np.zeros(0)
+                    )
 
     def tick(self) -> None:
         """The followed run's name, plots, buttons and metrics, when they changed."""
@@ -162,8 +162,8 @@ class RunPanel(Panel):
             if record.id == self._dismissed:  # a late update of the run the edit cleared
                 return
             self.shown_run = record.id
-            self._show_plots(plot_data(*update.cross_track), "cte")
-            self._show_plots(plot_data(*update.velocity), "velocity")
+            self.cte_plot.data = plot_data(*update.cross_track)
+            self.velocity_plot.data = plot_data(*update.velocity)
             if update.status_changed:
                 active = status in ACTIVE_STATUSES
                 self.pause_button.disabled = self.stop_button.disabled = not active
@@ -175,14 +175,6 @@ class RunPanel(Panel):
             else:
                 body = "" if update.pose is None else live_text(update.pose)
             self.metrics.content = run_title(record) + (f"\n\n{body}" if body else "")
-
-    def _show_plots(self, data: tuple[np.ndarray, ...], which: str) -> None:
-        plot = self.cte_plot if which == "cte" else self.velocity_plot
-        plot.data = data
-        wanted = y_range(data[1], MIN_SPAN)
-        if wanted != self._ranges[which]:  # a new scale rebuilds the chart: only on change
-            self._ranges[which] = wanted
-            plot.scales = scales(wanted)
 
     def _enable_run(self) -> None:
         """Run is enabled when no run plays and this tab's last run has ended (lock held)."""
