@@ -159,17 +159,17 @@ class RunPanel(Panel):
             return
         record, status = update.record, update.record.status
         with self._lock:
-            if record.id == self._dismissed:  # a late update of the run the edit cleared
-                return
-            self.shown_run = record.id
-            self.cte_plot.data = plot_data(*update.cross_track)
-            self.velocity_plot.data = plot_data(*update.velocity)
             if update.status_changed:
                 active = status in ACTIVE_STATUSES
                 self.pause_button.disabled = self.stop_button.disabled = not active
                 self.pause_button.label = "Resume" if status == JobStatus.PAUSED else "Pause"
-                self.download.visible = status in FINAL_STATUSES and record.log_rows is not None
                 self._enable_run()
+            if record.id == self._dismissed:  # the ended run a path edit has cleared
+                return
+            self.shown_run = record.id
+            self.download.visible = status in FINAL_STATUSES and record.log_rows is not None
+            self.cte_plot.data = plot_data(*update.cross_track)
+            self.velocity_plot.data = plot_data(*update.velocity)
             if status in FINAL_STATUSES:
                 body = final_text(record)
             else:
