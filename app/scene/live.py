@@ -102,7 +102,7 @@ class LivePlayback:
     trail: Trail = field(default_factory=Trail)
     true_trail: Trail = field(default_factory=Trail)  # drawn only for a disturbed run
     cross_track: PlotSeries = field(default_factory=PlotSeries)
-    velocity: PlotSeries = field(default_factory=PlotSeries)
+    velocity: PlotSeries = field(default_factory=PlotSeries)  # |v − v_r|, like the metric
     pose_dirty: bool = False
     plots_dirty: bool = False
     status_dirty: bool = False
@@ -130,7 +130,7 @@ class LivePlayback:
                 self.true_trail.extend(pose.true_trail_xy_mm)
             self.cross_track.append(pose.t_s, pose.cross_track_error_mm)
             if pose.linear_velocity_error_mm_s is not None:
-                self.velocity.append(pose.t_s, pose.linear_velocity_error_mm_s)
+                self.velocity.append(pose.t_s, abs(pose.linear_velocity_error_mm_s))
             self.pose_dirty = self.plots_dirty = True
         elif event.record is not None:
             self.record = event.record

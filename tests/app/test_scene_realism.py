@@ -74,6 +74,12 @@ def test_a_bad_sigma_shows_its_rule_and_run_submits_nothing(scene, realism):
     assert scene.experiments.list()[1] == 0
 
 
+def shows_done(run: RunPanel, run_id: str) -> bool:
+    """The Run tab names this run, done: "run e5c572 · gui · … · **done**"."""
+    title = run.metrics.content.split("\n")[0]
+    return title.startswith(f"run {run_id[:6]} ") and title.endswith("· **done**")
+
+
 def test_run_uses_the_profile_and_seed_and_draws_both_trails(scene, realism, wait_until):
     scene.model.replace({"waypoints": SHORT})
     realism.profile_choice.value = "experiment"
@@ -85,7 +91,7 @@ def test_run_uses_the_profile_and_seed_and_draws_both_trails(scene, realism, wai
     assert total == 1
     record = scene.runs.get(records[0].id)
     assert record.seed == 5 and record.disturbance == asdict(PROFILES["experiment"])
-    wait_until(lambda: run.metrics.content.startswith("**done**"), "the end of the run")
+    wait_until(lambda: shows_done(run, record.id), "the end of the run")
     expected = simulate(SHORT, disturbance="experiment", seed=5)
     assert scene.runs.get(record.id).metrics == expected.metrics
     nodes = scene.server.scene
@@ -100,7 +106,8 @@ def test_an_ideal_run_draws_only_the_estimate(scene, realism, wait_until):
     run = next(p for p in scene.panels if isinstance(p, RunPanel))
     run.speed.value = 50
     press(run.run_button)
-    wait_until(lambda: run.metrics.content.startswith("**done**"), "the end of the run")
+    record = scene.runs.list()[0][0]
+    wait_until(lambda: shows_done(run, record.id), "the end of the run")
     assert scene.server.scene.get_handle_by_name("/run/trail/0") is not None
     assert scene.server.scene.get_handle_by_name("/run/true_trail/0") is None
 

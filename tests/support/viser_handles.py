@@ -40,3 +40,11 @@ def upload(handle, name: str, content: bytes, client=None) -> None:
 def _fire(handle, client) -> None:
     for callback in list(handle._impl.update_cb):
         callback(GuiEvent(client=client, client_id=None, target=handle))
+
+
+def enter(handle, value) -> None:
+    """Set an input's value as a client typing it would: the callbacks run here, in order,
+    with `event.client` None."""
+    handle._impl.value = value
+    for callback in list(handle._impl.update_cb):
+        callback(GuiEvent(client=None, client_id=None, target=handle))
