@@ -127,7 +127,7 @@ def test_a_refused_upload_does_not_claim_it_was_uploaded(page, tmp_path):
     bad.write_text("x_mm,y_mm\n200,200\nnot,a number\n", encoding="utf-8")
     toast = page.locator(".mantine-Notification-root", has_text="Uploading bad.csv")
     refusal = page.get_by_text("Upload refused")
-    page.locator("input[type=file]").set_input_files(bad)
+    page.locator("input[type=file][accept^='.json']").set_input_files(bad)
     wait_until(lambda: toast.count() or refusal.count(), "viser's upload toast")
     # Hovered, viser's toast does not close by itself: only the app can close it.
     with contextlib.suppress(PlaywrightError):
