@@ -22,10 +22,16 @@ def headless_server(port: int) -> viser.ViserServer:
 
 
 class Notifications:
-    """Stands in for the viser client of a GUI event: records the notifications it is sent."""
+    """Stands in for the viser client of a GUI event: records the notifications and the
+    messages (such as scripts run in the page) it is sent."""
 
     def __init__(self) -> None:
         self.sent: list[dict] = []
+        self.messages: list = []
+        self._websock_connection = self  # where the app queues raw messages for the page
+
+    def queue_message(self, message) -> None:
+        self.messages.append(message)
 
     def add_notification(self, title: str, body: str, **options) -> None:
         self.sent.append({"title": title, "body": body, **options})

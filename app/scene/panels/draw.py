@@ -15,7 +15,8 @@ import viser
 from app.scene.freehand import StrokeTool
 from app.scene.model import EDIT, MODE, OBSTACLES, SceneState
 from app.scene.panels import PanelContext
-from app.scene.panels.controls import button, guarded, notify
+from app.scene.panels.controls import button, notify
+from app.scene.panels.uploads import guarded_upload
 from hilare_core.errors import InputError
 from hilare_core.strokes import (
     DEFAULT_SPACING_MM,
@@ -117,4 +118,4 @@ class DrawControls:
             n = self.import_svg(uploaded.name, uploaded.content)
             notify(event.client, "SVG imported", f"{n} waypoints from {uploaded.name}")
 
-        guarded(event, load)
+        guarded_upload(event, load)

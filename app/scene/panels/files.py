@@ -12,9 +12,10 @@ import viser
 
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.compare_runs import CompareRunsPanel
-from app.scene.panels.controls import button, guarded, notify
+from app.scene.panels.controls import button, notify
 from app.scene.panels.gains import GainsPanel
 from app.scene.panels.replay import ReplayPanel
+from app.scene.panels.uploads import guarded_upload
 from app.scene.replay import Timeline
 from app.scene.scenario_io import load_scene_scenario, scene_scenario
 from hilare_core.controller import ControllerParams
@@ -49,11 +50,7 @@ class FilesPanel(Panel):
         self.scenario_upload = gui.add_upload_button(
             "Load scenario (JSON)", icon=viser.Icon.UPLOAD, mime_type=".json,application/json"
         )
-        self.scenario_upload.on_upload(
-            lambda e: guarded(
-                e, lambda: self.load_scenario(e.target.value.name, e.target.value.content, e.client)
-            )
-        )
+        self.scenario_upload.on_upload(self._on_scenario_upload)
         gui.add_markdown(
             "**Recorded trajectory**: a CSV `t_s,x_mm,y_mm[,theta_rad]` (e.g. a camera's) "
             "scored on the drawn path with the d_T and v_r of the Gains tab (docs/evaluate.md)"
@@ -113,11 +110,13 @@ class FilesPanel(Panel):
 
     def _on_scenario_upload(self, event) -> None:
         uploaded = event.target.value
-        guarded(event, lambda: self.load_scenario(uploaded.name, uploaded.content, event.client))
+        guarded_upload(
+            event, lambda: self.load_scenario(uploaded.name, uploaded.content, event.client)
+        )
 
     def _on_trajectory_upload(self, event) -> None:
         uploaded = event.target.value
-        guarded(event, lambda: self.evaluate(uploaded.name, uploaded.content))
+        guarded_upload(event, lambda: self.evaluate(uploaded.name, uploaded.content))
 
     def _on_download(self, event) -> None:
         text = self.scenario_text()
