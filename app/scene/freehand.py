@@ -22,8 +22,9 @@ import viser
 
 from app.scene import geometry
 from app.scene.layers import PENDING_COLOR, SceneLayers
-from app.scene.model import SceneModel, SceneState
+from app.scene.model import SceneModel
 from app.scene.panels.controls import notify
+from app.scene.state import SceneState
 from hilare_core.errors import InputError
 from hilare_core.strokes import stroke_to_waypoints
 

@@ -22,7 +22,7 @@ import viser
 from app.scene import geometry
 from app.scene.geometry import OBSTACLE_HEIGHT_MM, to_scene
 from app.scene.live import Trail
-from app.scene.model import SceneState
+from app.scene.state import SceneState
 from hilare_core.planner import DEFAULT_MARGIN_MM
 from hilare_core.robot import EPUCK_RADIUS_MM
 

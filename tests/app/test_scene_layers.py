@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from app.scene.layers import OBSTACLE_COLOR, PAST_RUN_COLORS, SELECTED_COLOR, SceneLayers
-from app.scene.model import SceneState
+from app.scene.state import SceneState
 from hilare_core.maps import DEFAULT_PLATFORM_MM, ObstacleMap, parse_map
 from tests.support.server import free_port
 from tests.support.viser_handles import headless_server

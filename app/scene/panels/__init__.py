@@ -25,8 +25,9 @@ from app.comparisons import ComparisonManager
 from app.experiments import ExperimentManager
 from app.runs import RunManager
 from app.scene.layers import SceneLayers
-from app.scene.model import SceneModel, SceneState
+from app.scene.model import SceneModel
 from app.scene.publisher import Publisher
+from app.scene.state import SceneState
 from app.tuning_jobs import TuneManager
 
 P = TypeVar("P", bound="Panel")

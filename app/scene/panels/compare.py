@@ -14,11 +14,12 @@ from collections.abc import Callable
 from app.jobs import FINAL_STATUSES, JobEvent, JobStatus
 from app.records import ComparisonRecord
 from app.scene.compare_layer import FRAME_HZ, ComparisonLayer, Replay
-from app.scene.model import PATH, SceneState
+from app.scene.model import PATH
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.controls import button
 from app.scene.panels.gains import GainsPanel
 from app.scene.panels.realism import run_settings
+from app.scene.state import SceneState
 from hilare_core.controllers import CONTROLLER_NAMES
 from hilare_core.errors import InputError, require
 

@@ -13,10 +13,11 @@ from __future__ import annotations
 import viser
 
 from app.scene.freehand import StrokeTool
-from app.scene.model import EDIT, MODE, OBSTACLES, SceneState
+from app.scene.model import EDIT, MODE, OBSTACLES
 from app.scene.panels import PanelContext
 from app.scene.panels.controls import button, notify
 from app.scene.panels.uploads import guarded_upload
+from app.scene.state import SceneState
 from hilare_core.errors import InputError
 from hilare_core.strokes import (
     DEFAULT_SPACING_MM,

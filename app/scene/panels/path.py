@@ -6,11 +6,12 @@ from collections.abc import Callable
 
 import viser
 
-from app.scene.model import EDIT, MODE, MODES, PATH, SceneState
+from app.scene.model import EDIT, MODE, PATH
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.controls import actions, button, notify
 from app.scene.panels.draw import DrawControls
 from app.scene.panels.uploads import guarded_upload
+from app.scene.state import MODES, SceneState
 from hilare_core.presets import preset_names
 
 

@@ -14,12 +14,13 @@ from app.jobs import ACTIVE_STATUSES, FINAL_STATUSES, JobStatus
 from app.playback import Pose
 from app.records import RunRecord, RunSummary
 from app.runs import MAX_SPEED, MIN_SPEED, RunEvent
-from app.scene.model import PATH, SceneState
+from app.scene.model import PATH
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.charts import CHART_COMMON, axes, plot_data, scales
 from app.scene.panels.controls import actions, button
 from app.scene.panels.gains import GainsPanel
 from app.scene.panels.realism import run_settings
+from app.scene.state import SceneState
 
 SPEED_MAX_GUI = 50
 DEFAULT_SPEED = 10
