@@ -6,7 +6,8 @@ The core's `hilare` command finds `register` through the entry point group
 Options override the environment (``HILARE_HOST``, ``HILARE_PORT``, ``HILARE_DATA_DIR``, ...),
 which overrides the defaults (127.0.0.1, 8000, ./hilare-data). The port is bound before the
 app starts, so a busy port fails at once (exit 2, one line). Ctrl-C or SIGTERM stops the server
-cleanly: requests finish, runs left are marked interrupted, worker threads are joined.
+cleanly: requests finish, runs left are marked interrupted, worker threads are joined. A
+damaged database stops it before it starts (exit 2, one line naming the file).
 
 Listening on anything but loopback needs a token (``--token`` / ``HILARE_TOKEN``; exit 2
 without one); with a token the server prints a login URL that sets a session cookie in the
@@ -25,8 +26,10 @@ from urllib.parse import quote
 
 from pydantic import ValidationError
 
+from app.errors import StorageUnavailable
 from app.security import is_loopback
 from app.settings import Settings
+from app.storage import check_database
 from hilare_core.errors import InputError
 
 
@@ -87,13 +90,18 @@ def check_access(settings: Settings) -> None:
 
 
 def check_data_dir(path: Path) -> None:
-    """Create the data dir, or InputError if it cannot be created or written."""
+    """Create the data dir, or InputError if it cannot be created or written or its database
+    is damaged (one line naming the file and what to do)."""
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError("--data-dir", f"cannot create {path} ({exc.strerror})") from None
     if not os.access(path, os.W_OK | os.X_OK):
         raise InputError("--data-dir", f"{path} is not writable")
+    try:
+        check_database(path)
+    except StorageUnavailable as exc:
+        raise InputError("--data-dir", str(exc)) from None
 
 
 def bind(host: str, port: int) -> socket.socket:

@@ -30,7 +30,11 @@ class QueueFull(Exception):
 
 
 class InsufficientStorage(Exception):
-    """Storing the result would pass a disk limit of this server (507)."""
+    """Storing the result would pass a disk limit of this server, or the disk is full (507)."""
+
+
+class StorageUnavailable(Exception):
+    """The database or the logs directory cannot be read or written (503)."""
 
 
 class ErrorDetail(BaseModel):
@@ -46,7 +50,8 @@ ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
         (409, "The action does not fit the status"),
         (422, "Bad input; `detail` is `field: rule`"),
         (429, "The queue is full"),
-        (507, "The logs' disk quota would be passed"),
+        (503, "The database or the logs cannot be read or written"),
+        (507, "The logs' disk quota would be passed, or the disk is full"),
     )
 }
 
@@ -110,3 +115,7 @@ def install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(InsufficientStorage)
     async def _insufficient_storage(_: Request, exc: InsufficientStorage) -> JSONResponse:
         return _json_error(507, str(exc))
+
+    @app.exception_handler(StorageUnavailable)
+    async def _storage_unavailable(_: Request, exc: StorageUnavailable) -> JSONResponse:
+        return _json_error(503, str(exc))

@@ -37,6 +37,7 @@ See docs/architecture.md for the threads and who owns which state.
 from __future__ import annotations
 
 import logging
+import sqlite3
 import threading
 from collections import deque
 from collections.abc import Callable, Mapping
@@ -47,9 +48,9 @@ from typing import Any, ClassVar, Generic, Literal, TypeVar
 import numpy as np
 from pydantic import BaseModel
 
-from app.errors import Conflict, NotFound, QueueFull
+from app.errors import Conflict, InsufficientStorage, NotFound, QueueFull, StorageUnavailable
 from app.events import EventQueue
-from app.storage import Storage, now_iso
+from app.storage import Storage, now_iso, storage_error
 from hilare_core.errors import require
 from hilare_core.paths import default_start_pose, validate_start_pose, validate_waypoints
 from hilare_core.presets import get_preset
@@ -73,9 +74,20 @@ class JobStatus(str, Enum):
         return self.value
 
 
+STORAGE_ERRORS = (StorageUnavailable, InsufficientStorage)
 ACTIVE_STATUSES = frozenset({JobStatus.QUEUED, JobStatus.RUNNING, JobStatus.PAUSED})
 FINAL_STATUSES = frozenset(set(JobStatus) - ACTIVE_STATUSES)
 SOURCES = ("api", "gui")
+
+
+def job_error(exc: Exception, noun: str) -> str:
+    """A failed job's `error`: the exception in one line, naming no absolute path (a file or
+    database error says what could not be done, and why)."""
+    if isinstance(exc, STORAGE_ERRORS):
+        return str(exc)
+    if isinstance(exc, (OSError, sqlite3.Error)):
+        return str(storage_error(exc, f"finish the {noun}"))
+    return f"{type(exc).__name__}: {exc}"
 
 
 def check_source(source: str) -> None:
@@ -360,11 +372,25 @@ class JobManager(Generic[J, E, R]):
                 if self._stopping:
                     return
                 job = queue.popleft()
-                self._set_status(job, JobStatus.RUNNING, "started", started_at=now_iso())
+                try:
+                    self._set_status(job, JobStatus.RUNNING, "started", started_at=now_iso())
+                except STORAGE_ERRORS as exc:
+                    self._retire(job, exc)
+                    continue
             try:
                 self._execute(job)
             except Exception as exc:  # fail the job, not the thread
                 logger.exception("%s %s failed", self.noun, job.id)
                 with self._cond:
                     if not job.finished.is_set():
-                        self._set_final(job, JobStatus.FAILED, error=f"{type(exc).__name__}: {exc}")
+                        try:
+                            self._set_final(job, JobStatus.FAILED, error=job_error(exc, self.noun))
+                        except STORAGE_ERRORS as fault:
+                            self._retire(job, fault)
+
+    def _retire(self, job: J, exc: Exception) -> None:
+        """Drop a job whose status cannot be stored (`_cond` held); its record keeps the last
+        status stored, and the next start marks it interrupted."""
+        logger.error("%s %s: %s", self.noun, job.id, exc)
+        self._active.pop(job.id, None)
+        job.finished.set()

@@ -28,7 +28,8 @@ from hilare_core import __version__
 
 DESCRIPTION = """Simulate the Kanayama waypoint controller on a stepper-driven e-puck
 (Mathew & Hiremath 2018). Units are mm, s, rad. Errors are JSON `{"detail": "..."}`:
-422 bad input (`field: rule`), 404 unknown id, 409 wrong status, 429 queue full."""
+422 bad input (`field: rule`), 404 unknown id, 409 wrong status, 429 queue full,
+503 database or logs unreadable or unwritable, 507 disk full or the logs' quota."""
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -62,6 +63,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         tuner.start()
         experimenter.start()
         app.state.runs, app.state.tuner = manager, tuner
+        app.state.storage = storage
         app.state.experiments = experimenter
         app.state.scene = ViserScene(
             SceneModel(),

@@ -3,7 +3,8 @@
 FastAPI documents its 422 as an array of validation errors; `app.errors` answers one line, so
 the 422s point at `ErrorDetail` instead. The answers of `app.security` (400 Host, 401 token,
 403 Origin, 413 body size) and the 400 of a body that cannot be decoded (not UTF-8, nested too
-deep) are added to every operation they can come from. Pairs and triples of numbers (pydantic's
+deep) are added to every operation they can come from, and the 503 and 507 of a storage fault
+to every operation. Pairs and triples of numbers (pydantic's
 `prefixItems` of identical items) are written with `items` and a fixed length: the same
 constraint, read by more tools.
 """
@@ -18,6 +19,11 @@ _REF = {"$ref": "#/components/schemas/ErrorDetail"}
 _ALWAYS = {
     "400": "Host is not a name of this server, or the body cannot be decoded",
     "401": "This server has a token and the request does not carry it",
+}
+# Any operation may meet a storage fault (app.storage: 503 unreadable, 507 disk full).
+_STORAGE = {
+    "503": "The database or the logs cannot be read or written",
+    "507": "The disk is full (or the logs' quota would be passed)",
 }
 _STATE_CHANGING = {
     "403": "Sent by a page of another origin",
@@ -60,7 +66,7 @@ def truthful(schema: dict) -> dict:
             responses = operation.setdefault("responses", {})
             if "422" in responses:
                 responses["422"] = _error(responses["422"].get("description", "Bad input"))
-            extra = {**_ALWAYS, **(_STATE_CHANGING if method != "get" else {})}
+            extra = {**_ALWAYS, **(_STATE_CHANGING if method != "get" else {}), **_STORAGE}
             for code, description in extra.items():
                 responses.setdefault(code, _error(description))
     return schema

@@ -5,7 +5,9 @@ A run is *batch* (simulated as fast as the kernel goes, on one of `workers` thre
 real time, one realtime run at a time, so that pause, resume and cancel act on the playback. A
 cancelled (or, at shutdown, interrupted) playback keeps its log up to the tick it had reached;
 its metrics are those of the run cut at that tick (the kernel re-run for that many ticks, so the
-log is the first rows of the full one, bit for bit).
+log is the first rows of the full one, bit for bit). The rows played are also appended to a
+partial trace as the playback goes (every `FLUSH_S` of wall time), so a server that is killed
+leaves them: at the next start they become the `interrupted` run's log (with no metrics).
 
 Its lifecycle (statuses, queue, cancel and wait, subscribers, stop) is `app.jobs.JobManager`'s;
 runs add pause and resume (realtime runs only), delete, the stored result and its logs.
@@ -50,7 +52,7 @@ from pathlib import Path
 import numpy as np
 
 from app.disturbance_input import resolve_disturbance
-from app.errors import Conflict
+from app.errors import Conflict, InsufficientStorage, StorageUnavailable
 from app.jobs import (
     ACTIVE_STATUSES,
     FINAL_STATUSES,
@@ -75,6 +77,7 @@ from hilare_core.robot import RobotSpec
 from hilare_core.run_inputs import timeout_s, validate_run_inputs
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, SimulationResult, simulate
 
+FLUSH_S = 0.5  # wall time between appends to a realtime run's partial trace
 MIN_SPEED = 1.0
 MAX_SPEED = 100.0
 BATCH, REALTIME = "batch", "realtime"  # the worker pools
@@ -295,9 +298,19 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         record = self.get(run_id)
         if record.status not in FINAL_STATUSES:
             raise Conflict(f"run {run_id} is {record.status}; cancel it before deleting it")
-        self._storage.delete("runs", run_id)
-        self._storage.delete_logs(run_id)
+        self._storage.delete_run(run_id)
         self._events.put(RunEvent("deleted", run_id, record))
+
+    def start(self) -> None:
+        """Recover the partial traces of runs a killed server left playing, then start."""
+        for run_id in self._storage.partial_run_ids():
+            row = self._storage.get("runs", run_id)
+            if row is not None and row["status"] in ACTIVE_STATUSES and row["log_rows"] is None:
+                rows = self._storage.recover_partial(run_id)
+                self._storage.update("runs", run_id, log_rows=rows)
+            else:
+                self._storage.discard_partial(run_id)
+        super().start()
 
     # Hooks of the job lifecycle ------------------------------------------------------------
 
@@ -363,8 +376,8 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             run.duration_s = n_ticks * dt_s
             if not run.paused and not run.cancel_requested:
                 run.anchor = time.monotonic()
-        shown = 0
-        next_frame = time.monotonic()
+        shown = flushed = 0
+        next_frame = next_flush = time.monotonic()
         while True:
             with self._cond:
                 while True:
@@ -385,6 +398,9 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             if ticks > shown:
                 self._events.put(RunEvent("pose", run.id, pose=metrics.pose(result, shown, ticks)))
                 shown = ticks
+            if shown > flushed and now >= next_flush:
+                flushed = self._flush(run, result.trace, flushed, shown)
+                next_flush = now + FLUSH_S
             if ticks == n_ticks:
                 outcome = JobStatus.DONE
                 break
@@ -399,6 +415,16 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         error = "the server stopped during the playback" if interrupted else None
         self._finish(run, outcome, cut, error=error)
 
+    def _flush(self, run: Run, trace: np.ndarray, flushed: int, shown: int) -> int:
+        """Append rows [flushed, shown) to the partial trace; the rows flushed after it (a
+        storage fault is logged, and the rows are tried again at the next flush)."""
+        try:
+            self._storage.append_partial(run.id, trace[flushed:shown])
+        except (StorageUnavailable, InsufficientStorage) as exc:
+            logger.warning("run %s: %s", run.id, exc)
+            return flushed
+        return shown
+
     def _finish(
         self, run: Run, status: JobStatus, result: SimulationResult, error: str | None = None
     ) -> None:
@@ -411,9 +437,14 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
                 "log_rows": len(result.trace),
                 "drawn": result.drawn_values,
             }
-        except OSError as exc:
-            logger.exception("run %s: cannot write its log", run.id)
-            status, error = JobStatus.FAILED, f"cannot write the log: {exc}"
+        except (StorageUnavailable, InsufficientStorage) as exc:
+            logger.warning("run %s: %s", run.id, exc)
+            status, error = JobStatus.FAILED, str(exc)
+        if run.realtime:
+            try:
+                self._storage.discard_partial(run.id)
+            except StorageUnavailable as exc:  # removed with the run, or at the next start
+                logger.warning("run %s: %s", run.id, exc)
         with self._cond:
             self._set_final(run, status, error=error, **fields)
 
