@@ -185,7 +185,8 @@ def check_database(data_dir: str | Path) -> None:
         finally:
             db.close()
         if rows != [("ok",)]:
-            problem = rows[0][0]
+            lines = [line for line in str(rows[0][0]).splitlines() if not line.startswith("***")]
+            problem = " ".join(lines)[:200]
     except sqlite3.DatabaseError as exc:
         problem = str(exc)
     if problem is not None:

@@ -62,6 +62,20 @@ def serve(
     has said so, and terminates it (SIGTERM, then SIGKILL after 30 s) at the end. What it
     prints after the first line goes to `serve.log` in data_dir (a pipe nobody reads would
     fill up and block the server)."""
+    with serve_process(data_dir, command, env, cwd) as (_, base):
+        yield base
+
+
+@contextlib.contextmanager
+def serve_process(
+    data_dir: str | Path,
+    command: Sequence[str] = HILARE,
+    env: dict | None = None,
+    cwd: str | Path | None = None,
+    preexec_fn: Callable[[], None] | None = None,
+) -> Iterator[tuple[subprocess.Popen, str]]:
+    """`serve` yielding (the process, its base URL), for tests that signal it or limit it
+    (`preexec_fn` runs in the child before `hilare` starts)."""
     port = free_port()
     process = subprocess.Popen(
         [*command, "serve", "--port", str(port), "--data-dir", str(data_dir)],
@@ -70,6 +84,7 @@ def serve(
         text=True,
         env=env,
         cwd=cwd,
+        preexec_fn=preexec_fn,
     )
     base = f"http://127.0.0.1:{port}/"
     try:
@@ -80,9 +95,10 @@ def serve(
         log_path = Path(data_dir) / "serve.log"
         drain = threading.Thread(target=_copy_lines, args=(process.stdout, log_path), daemon=True)
         drain.start()
-        yield base
+        yield process, base
     finally:
-        process.terminate()
+        if process.poll() is None:
+            process.terminate()
         try:
             process.wait(timeout=30)
         except subprocess.TimeoutExpired:
