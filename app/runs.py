@@ -446,7 +446,12 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             except StorageUnavailable as exc:  # removed with the run, or at the next start
                 logger.warning("run %s: %s", run.id, exc)
         with self._cond:
-            self._set_final(run, status, error=error, **fields)
+            try:
+                self._set_final(run, status, error=error, **fields)
+            except (StorageUnavailable, InsufficientStorage):
+                if fields:  # no trace without the record that says it is there
+                    self._storage.discard_trace(run.id)
+                raise
 
     # Helpers (call with self._cond held) ---------------------------------------------------
 

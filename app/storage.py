@@ -356,6 +356,13 @@ class Storage:
         """Runs with a partial trace in the logs directory."""
         return [path.stem for path in self.logs_dir.glob("*.partial")]
 
+    def discard_trace(self, run_id: str) -> None:
+        """Remove a trace whose record could not be stored (a failure is logged)."""
+        try:
+            self.trace_path(run_id).unlink(missing_ok=True)
+        except OSError as exc:
+            logger.warning("run %s: cannot remove its trace (%s)", run_id, exc.strerror)
+
     def discard_partial(self, run_id: str) -> None:
         with guarded(f"remove the partial log of run {run_id}"):
             self.partial_path(run_id).unlink(missing_ok=True)

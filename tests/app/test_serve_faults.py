@@ -96,9 +96,9 @@ def test_sigkill_mid_realtime_run_and_batch_burst(tmp_path, capsys):
         with capsys.disabled():
             print(
                 "\nSIGKILL runs before:",
-                _by_status(before["items"]),
+                _by_status(before["runs"]),
                 "after:",
-                _by_status(after["items"]),
+                _by_status(after["runs"]),
                 f"realtime log rows kept: {flushed_rows}",
             )
     assert integrity(data) == "ok"
@@ -151,7 +151,7 @@ def _limit_file_size(max_bytes: int):
     return limit
 
 
-def test_disk_full_refuses_cleanly_and_stores_nothing_half(tmp_path):
+def test_disk_full_refuses_cleanly_and_stores_nothing_half(tmp_path, capsys):
     data = tmp_path / "data"
     logs = data / "logs"
     limit = _limit_file_size(512 * 1024)  # a short run's trace fits, a preset's does not
@@ -180,16 +180,20 @@ def test_disk_full_refuses_cleanly_and_stores_nothing_half(tmp_path):
             assert refused.json()["detail"].startswith("database: cannot store the runs record")
             assert str(data) not in refused.text
             accepted = [a.json()["id"] for a in answers if a.status_code == 201]
+            with capsys.disabled():
+                print(f"\ndisk full: {len(accepted)} runs accepted, then {refused.status_code}")
     with serve_process(data) as (_, base), httpx.Client(base_url=base, timeout=60) as http:
-        listing = http.get("/api/runs", params={"limit": 5000}).json()
-        ids = {item["id"] for item in listing["items"]}
+        listing = http.get("/api/runs", params={"limit": 500}).json()
+        ids = {item["id"] for item in listing["runs"]}
         assert ids == {small["id"], big["id"], *accepted}
-        for item in listing["items"]:
+        for item in listing["runs"]:
             csv = http.get(f"/api/runs/{item['id']}/log.csv")
             if item["log_rows"] is None:
                 assert csv.status_code == 409
                 assert item["status"] in ("failed", "interrupted")
             else:
                 assert len(csv.text.splitlines()) == item["log_rows"] + 1
+        with_logs = {item["id"] for item in listing["runs"] if item["log_rows"] is not None}
+    assert {p.stem for p in logs.glob("*.npy")} == with_logs
     assert integrity(data) == "ok"
     assert leftovers(logs) == []
