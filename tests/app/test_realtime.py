@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 
@@ -45,7 +46,8 @@ def test_pause_resume_cancel_keeps_the_log_up_to_the_cancel(
     assert paused.status_code == 200 and paused.json()["status"] == "paused"
     assert client.get(url).json()["status"] == "paused"
     held_s = paused.json()["progress"] * duration_s
-    time.sleep(0.3)
+    # Time passes (a batch run is simulated from start to end) and the playback stays put.
+    wait_for_status(client, submit(client, preset="step")["url"], "done")
     assert client.get(url).json()["progress"] == paused.json()["progress"]
     assert all(pose.t_s <= held_s + 1e-9 for _, pose in poses(events, created["id"]))
 
@@ -56,6 +58,9 @@ def test_pause_resume_cancel_keeps_the_log_up_to_the_cancel(
         "poses after resuming",
     )
 
+    # Cancelled while paused, the run keeps the rows played up to the pause.
+    paused_again = client.post(f"{url}/pause").json()
+    cut_s = paused_again["progress"] * duration_s
     cancelled = client.post(f"{url}/cancel")
     assert cancelled.status_code == 200
     record = cancelled.json()
@@ -72,28 +77,28 @@ def test_pause_resume_cancel_keeps_the_log_up_to_the_cancel(
     assert len(lines) == rows + 1
     log = np.loadtxt(lines[1:], delimiter=",")
     np.testing.assert_allclose(log, full.trace[:rows], rtol=1e-11, atol=1e-9)
-    # The playback stopped where the last pose was shown (or a frame later).
-    last_pose = poses(events, created["id"])[-1][1]
-    assert last_pose.t_s <= metrics["duration_s"] <= last_pose.t_s + 0.5
+    assert rows == math.floor(cut_s / 0.001 + 1e-6)
+    assert all(pose.t_s <= metrics["duration_s"] for _, pose in poses(events, created["id"]))
 
 
 def test_realtime_run_plays_to_done_with_throttled_poses(
     client, settings, events, submit, wait_for_status
 ):
-    started = time.monotonic()
-    created = submit(client, preset="rectangle", realtime=True, speed=100)
+    speed = 100
+    created = submit(client, preset="rectangle", realtime=True, speed=speed)
     record = wait_for_status(client, created["url"], "done")
-    elapsed = time.monotonic() - started
     metrics = record["metrics"]
 
     preset = get_preset("rectangle")
     assert metrics == simulate(preset.waypoints, start_pose=preset.start_pose).metrics
     shown = poses(events, created["id"])
     assert len(shown) >= 2
-    # At most publish_hz poses per second of wall time (plus the first frame).
-    assert len(shown) <= elapsed * settings.publish_hz + 1
+    # At most publish_hz poses a second: a frame (1 / publish_hz s) or more apart, so at
+    # least speed / publish_hz s of the run apart (a tick less, where a frame's tick is cut;
+    # the last pose is the run's end, which may come sooner).
     times = [pose.t_s for _, pose in shown]
-    assert times == sorted(times)
+    assert np.all(np.diff(times[:-1]) >= speed / settings.publish_hz - 0.001 - 1e-9)
+    assert times[-1] > times[-2]
     last = shown[-1][1]
     assert last.t_s == pytest.approx(metrics["duration_s"])
     assert last.progress == 1.0

@@ -138,3 +138,21 @@ def test_a_damaged_index_makes_health_and_runs_answer_503(settings):
 
 def test_health_answers_ok_after_a_real_query(client):
     assert client.get("/api/health").json()["status"] == "ok"
+
+
+def test_a_full_database_refuses_a_run_with_507_and_stores_nothing(client, settings, submit):
+    kept = submit(client, **SHORT_PATH)
+    db = client.app.state.storage._db  # SQLite's own page limit: "database or disk is full"
+    pages = db.execute("PRAGMA page_count").fetchone()[0]
+    db.execute(f"PRAGMA max_page_count = {pages}")
+    answers = [client.post("/api/runs", json={"preset": "so"}) for _ in range(40)]
+    refused = next(a for a in answers if a.status_code != 201)
+    detail = assert_storage_error(refused, 507, settings.data_dir)
+    assert (
+        detail
+        == "database: cannot store the runs record: the disk is full; free some space and retry"
+    )
+    stored = [a.json()["id"] for a in answers if a.status_code == 201]
+    db.execute("PRAGMA max_page_count = 1073741823")
+    listing = client.get("/api/runs", params={"limit": 500}).json()
+    assert {r["id"] for r in listing["runs"]} == {kept["id"], *stored}

@@ -69,10 +69,13 @@ def test_prm_preset_then_plan_gives_waypoints_clear_of_the_obstacles(page, http)
     page.get_by_role("button", name="Load preset").click()
     wait_until(lambda: http.get("api/scene").json()["obstacles"], "the prm obstacles")
     before = waypoints(http)
-    # A click on an obstacle's top (60 mm high) adds no waypoint.
+    # A click on an obstacle's top (60 mm high) adds no waypoint: clicks apply in order, so
+    # once the ground click after it has added its waypoint, the first one has been handled.
     page.mouse.click(*screen_point(page, (240, 470), z_mm=60.0))
-    page.wait_for_timeout(300)
-    assert waypoints(http) == before
+    click_ground(page, (850.0, 150.0))
+    after = wait_until(lambda: (w := waypoints(http)) != before and w, "the ground click")
+    assert after[:-1] == before and math.dist(after[-1], (850.0, 150.0)) <= 5.0
+    before = after
     page.get_by_role("button", name="Plan", exact=True).click()  # the mode (Plan tab shows)
     wait_until(lambda: page.get_by_text("Plan ·").count(), "Plan mode")
     start, goal = (850.0, 150.0), (850.0, 1300.0)
@@ -112,7 +115,7 @@ def test_obstacle_from_two_corners_select_delete_and_a_waypoint_upload(page, htt
     # The mode applies on viser's thread pool, clicks on its event loop: wait for the mode.
     wait_until(lambda: page.get_by_text("Obstacles ·").count(), "Obstacles mode")
     click_ground(page, (250, 700))
-    page.wait_for_timeout(100)
+    wait_until(lambda: page.get_by_text("click the opposite corner").count(), "the first corner")
     click_ground(page, (450, 850))
     box = wait_until(lambda: http.get("api/scene").json()["obstacles"], "the box")
     assert len(box) == 1
@@ -121,7 +124,7 @@ def test_obstacle_from_two_corners_select_delete_and_a_waypoint_upload(page, htt
         shapely.orient_polygons(corners), tolerance=5.0
     )
     page.mouse.click(*screen_point(page, (350, 775), z_mm=60.0))  # its top: select it
-    page.wait_for_timeout(300)
+    wait_until(lambda: page.get_by_text("obstacle 0 selected").count(), "the selection")
     page.get_by_role("button", name="Delete", exact=True).click()
     wait_until(lambda: http.get("api/scene").json()["obstacles"] == [], "the deletion")
     page.get_by_role("button", name="Waypoints", exact=True).click()

@@ -19,6 +19,8 @@ def hint(state: SceneState) -> str:
             return f"click vertices ({len(state.pending)} so far), then **Finish polygon**"
         if state.pending:
             return "click the opposite corner of the box"
+        if state.selected is not None:
+            return f"obstacle {state.selected} selected: **Delete** removes it"
         return "click two corners for a box; click an obstacle to select it"
     if state.mode == "plan":
         if state.plan_start is None or state.plan_goal is not None:
