@@ -129,3 +129,12 @@ def test_a_tuning_front_fills_the_choice_and_its_gains_can_be_used(scene):
         )
     )
     assert not tune.tune_button.disabled and tune.cancel_button.disabled
+
+
+def test_the_hint_says_which_obstacle_is_selected(scene):
+    path = next(p for p in scene.panels if isinstance(p, PathPanel))
+    box = [[250, 700], [450, 700], [450, 850], [250, 850]]
+    scene.model.replace({"waypoints": [], "obstacles": [{"polygon": box}]})
+    press(path.mode, "Obstacles")
+    assert scene.model.click((0.35, 0.775, 1.0), (0.0, 0.0, -1.0)) == "selected obstacle 0"
+    assert path.hint.content == "**Obstacles** · obstacle 0 selected: **Delete** removes it"
