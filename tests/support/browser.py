@@ -77,7 +77,19 @@ def open_scene(browser, url: str, viewport: dict | None = None, timeout_s: float
     page = browser.new_page(viewport=viewport or VIEWPORT, accept_downloads=True)
     page.goto(url)
     page.wait_for_function(READY_JS, timeout=timeout_s * 1000)
+    close_notifications(page, timeout_s)
     return page
+
+
+def close_notifications(page, timeout_s: float = 60.0) -> None:
+    """Close the page's toasts: viser shows a new page the toast of the last file upload of any
+    page too, and a toast takes the clicks meant for the scene under it."""
+    close = page.locator(".mantine-Notification-closeButton")
+    for _ in range(close.count()):
+        close.first.click()
+    page.wait_for_function(
+        "() => !document.querySelector('.mantine-Notification-root')", timeout=timeout_s * 1000
+    )
 
 
 def screen_point(page, xy_mm, z_mm: float = 0.0) -> tuple[float, float]:
