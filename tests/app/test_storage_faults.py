@@ -156,3 +156,27 @@ def test_a_full_database_refuses_a_run_with_507_and_stores_nothing(client, setti
     db.execute("PRAGMA max_page_count = 1073741823")
     listing = client.get("/api/runs", params={"limit": 500}).json()
     assert {r["id"] for r in listing["runs"]} == {kept["id"], *stored}
+
+
+def test_start_up_removes_killed_writes_and_finishes_killed_deletions(
+    settings, submit, wait_for_status
+):
+    with TestClient(create_app(settings)) as first:
+        kept = submit(first, **SHORT_PATH)
+        gone = submit(first, **SHORT_PATH)
+        for run in (kept, gone):
+            wait_for_status(first, run["url"], "done")
+        trace = first.get(f"{kept['url']}/log.csv").text
+        first.app.state.storage.delete("runs", gone["id"])  # a deletion killed after the record
+    logs = settings.data_dir / "logs"
+    # As a killed server leaves them: write_atomic's temporary files, renamed-away files.
+    (logs / f".{kept['id']}.csv.k2j4h1.tmp").write_bytes(b"x_mm,y_mm\n1,")
+    (logs / f".{gone['id']}.json.8dh2k0.tmp").write_bytes(b"{")
+    (logs / f"{kept['id']}.csv").rename(logs / f".{kept['id']}.csv.deleting")
+    (logs / f"{gone['id']}.npy").rename(logs / f".{gone['id']}.npy.deleting")
+    with TestClient(create_app(settings)) as second:
+        assert sorted(p.name for p in logs.iterdir()) == sorted(
+            [f"{kept['id']}.npy", f"{kept['id']}.csv"]
+        )
+        assert second.get(f"{kept['url']}/log.csv").text == trace
+        assert second.get(gone["url"]).status_code == 404
