@@ -15,6 +15,7 @@ import os
 from pathlib import Path
 
 from app.errors import InsufficientStorage
+from app.storage import guarded
 from hilare_core.errors import require
 from hilare_core.simulate import TRACE_COLUMNS
 
@@ -36,9 +37,17 @@ def estimated_log_bytes(rows: int) -> int:
 
 
 def used_bytes(logs_dir: Path) -> int:
-    """Bytes of the files in the logs directory."""
-    with os.scandir(logs_dir) as entries:
-        return sum(e.stat().st_size for e in entries if e.is_file(follow_symlinks=False))
+    """Bytes of the files in the logs directory (a file renamed or removed while they are
+    counted, such as a temporary file of an atomic write, counts for nothing)."""
+    total = 0
+    with guarded("read the logs directory"), os.scandir(logs_dir) as entries:
+        for entry in entries:
+            try:
+                if entry.is_file(follow_symlinks=False):
+                    total += entry.stat(follow_symlinks=False).st_size
+            except FileNotFoundError:
+                continue
+    return total
 
 
 class LogLimits:
