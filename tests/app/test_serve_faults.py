@@ -61,7 +61,7 @@ def test_sigkill_mid_realtime_run_and_batch_burst(tmp_path, capsys):
         live = http.post("/api/runs", json={"preset": "rectangle", "realtime": True}).json()
         partial = logs / f"{live['id']}.partial"
         wait_until(lambda: partial.exists() and partial.stat().st_size >= ROW_BYTES, "a flush")
-        burst = [http.post("/api/runs", json={"preset": "step"}).json()["url"] for _ in range(12)]
+        burst = [http.post("/api/runs", json={"preset": "so"}).json()["url"] for _ in range(30)]
         before = http.get("/api/runs", params={"limit": 100}).json()
         process.kill()
         process.wait()
@@ -82,14 +82,14 @@ def test_sigkill_mid_realtime_run_and_batch_burst(tmp_path, capsys):
         full = log_csv_text(simulate(preset.waypoints, start_pose=preset.start_pose))
         lines = http.get(f"{live['url']}/log.csv").text.splitlines()
         assert lines == full.splitlines()[: flushed_rows + 1]
-        step = get_preset("step")
-        step_rows = len(simulate(step.waypoints, start_pose=step.start_pose).trace)
+        so = get_preset("so")
+        so_rows = len(simulate(so.waypoints, start_pose=so.start_pose).trace)
         for url in burst:
             record = http.get(url).json()
             csv = http.get(f"{url}/log.csv")
             if record["status"] == "done":
-                assert record["log_rows"] == step_rows
-                assert len(csv.text.splitlines()) == step_rows + 1
+                assert record["log_rows"] == so_rows
+                assert len(csv.text.splitlines()) == so_rows + 1
             else:
                 assert record["status"] == "interrupted"
                 assert record["log_rows"] is None and csv.status_code == 409
