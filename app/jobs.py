@@ -164,6 +164,20 @@ class Job:
     finished: threading.Event = field(default_factory=threading.Event)  # it has ended
 
 
+@dataclass(eq=False)
+class RequestJob(Job):
+    """An active job whose validated request (as stored) is all its worker needs."""
+
+    request: dict = field(default_factory=dict)
+
+
+def merge_progress(last: JobEvent, new: JobEvent) -> JobEvent | None:
+    """Event-queue merge of job events: a newer progress event of the same job replaces the
+    older one still waiting."""
+    same = last.kind == new.kind == "progress" and last.job_id == new.job_id
+    return new if same else None
+
+
 J = TypeVar("J", bound=Job)
 E = TypeVar("E", bound=JobEvent)
 R = TypeVar("R", bound="JobRecord")
@@ -355,6 +369,16 @@ class JobManager(Generic[J, E, R]):
         return self._set_status(
             job, status, "finished", finished_at=now_iso(), error=error, **fields
         )
+
+    @staticmethod
+    def ending(job: J, cancelled: bool) -> tuple[JobStatus, str | None]:
+        """(status, error) of a job whose work returned, `cancelled` if it stopped early: done,
+        cancelled on request, or interrupted by the server stopping."""
+        if not cancelled:
+            return JobStatus.DONE, None
+        if job.cancel_requested:
+            return JobStatus.CANCELLED, None
+        return JobStatus.INTERRUPTED, "the server stopped while the job was running"
 
     @property
     def stopping(self) -> bool:

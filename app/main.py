@@ -11,13 +11,15 @@ from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 from fastapi_offline import FastAPIOffline
 
-from app.api import experiments, health, plan, presets, runs, scene, text, tune
+from app.api import compare, evaluate, experiments, health, plan, presets, runs, scene, text, tune
+from app.cluster import open_executor
+from app.comparisons import ComparisonManager
 from app.errors import install_error_handlers
 from app.experiments import ExperimentManager
 from app.limits import LogLimits
 from app.openapi import install_openapi
 from app.runs import RunManager
-from app.scene import relay
+from app.scene import keys, relay
 from app.scene.model import SceneModel
 from app.scene.viser_scene import ViserScene
 from app.security import install_security
@@ -32,13 +34,18 @@ DESCRIPTION = """Simulate the Kanayama waypoint controller on a stepper-driven e
 503 database or logs unreadable or unwritable, 507 disk full or the logs' quota."""
 
 
-def create_app(settings: Settings | None = None) -> FastAPI:
+def create_app(settings: Settings | None = None, executor=None) -> FastAPI:
     """The app for these settings (default: from the environment); nothing starts until its
-    lifespan does, which opens the data dir and starts, then stops and joins, the workers."""
+    lifespan does, which opens the data dir and starts, then stops and joins, the workers.
+
+    executor: the batches' executor opened already (`hilare serve` connects to
+    HILARE_DASK_SCHEDULER before start-up); default `open_executor(settings)` at start-up.
+    The app closes it at shutdown."""
     settings = settings or Settings()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        cluster = executor if executor is not None else open_executor(settings)
         storage = Storage(settings.data_dir)
         manager = RunManager(
             storage,
@@ -53,18 +60,28 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             queue_size=settings.tune_queue_size,
             max_evaluations=settings.max_tune_evaluations,
             max_run_duration_s=settings.max_run_duration_s,
+            executor=cluster,
         )
         experimenter = ExperimentManager(
             storage,
             queue_size=settings.experiment_queue_size,
             max_run_duration_s=settings.max_run_duration_s,
+            executor=cluster,
+        )
+        comparisons = ComparisonManager(
+            storage,
+            queue_size=settings.comparison_queue_size,
+            max_run_duration_s=settings.max_run_duration_s,
+            executor=cluster,
         )
         manager.start()
         tuner.start()
         experimenter.start()
+        comparisons.start()
         app.state.runs, app.state.tuner = manager, tuner
         app.state.storage = storage
         app.state.experiments = experimenter
+        app.state.comparisons = comparisons
         app.state.scene = ViserScene(
             SceneModel(),
             manager,
@@ -72,16 +89,20 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             port=settings.viser_port,
             publish_hz=settings.publish_hz,
             experiments=experimenter,
+            comparisons=comparisons,
         )
         try:
             app.state.scene.start()
             yield
         finally:
+            await asyncio.to_thread(comparisons.stop)
             await asyncio.to_thread(experimenter.stop)
             await asyncio.to_thread(tuner.stop)
             await asyncio.to_thread(manager.stop)
             app.state.scene.stop()
             storage.close()
+            if cluster is not None:
+                cluster.close()
 
     # /docs and /redoc with Swagger UI's and ReDoc's assets served by the app, not a CDN.
     app = FastAPIOffline(
@@ -91,7 +112,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_error_handlers(app)
     install_security(app, settings)
     install_openapi(app)
-    for module in (health, presets, runs, experiments, plan, tune, scene, text, relay):
+    modules = (health, presets, runs, experiments, compare, plan, tune, scene, text, evaluate, keys)
+    for module in (*modules, relay):
         app.include_router(module.router)
     index = settings.static_dir / "index.html"
 

@@ -21,7 +21,7 @@ class RunSummary(JobRecord):
         description="same keys and values as `hilare simulate --json`; null until it ends"
     )
     log_rows: int | None = Field(description="rows (1 ms ticks) of the log; null: no log")
-    logs: dict[str, str] | None = Field(description="URLs of the CSV and JSON logs")
+    logs: dict[str, str] | None = Field(description="URLs of the CSV, JSON and MCAP logs")
     progress: float | None = Field(description="0-1 while queued, running, paused, done")
     seed: int = Field(0, description="the run's seed (its disturbance's random numbers)")
 
@@ -41,6 +41,13 @@ class RunRecord(RunSummary):
         None,
         description="what the seed drew: true start pose, wheel diameters [mm], track width "
         "[mm]; null until the run ends",
+    )
+    map: dict[str, Any] | None = Field(
+        None, description="the platform's bounds and obstacles, for a run made from a scenario"
+    )
+    controller: dict[str, Any] = Field(
+        default_factory=lambda: {"name": "kanayama"},
+        description='the control law: {"name": law, its own parameters (defaults filled in)}',
     )
 
 
@@ -83,4 +90,26 @@ class ExperimentRecord(JobRecord):
     result: dict[str, Any] | None = Field(
         description="as `hilare montecarlo --json`: runs, reached_fraction, mean, std, ci95, "
         "seeds; null until it ends"
+    )
+
+
+class ComparisonRecord(JobRecord):
+    """A comparison of control laws: its request, progress and result."""
+
+    preset: str | None
+    waypoints: list[tuple[float, float]]
+    start_pose: tuple[float, float, float]
+    controllers: list[dict[str, Any]] = Field(
+        description='the laws compared, each {"name": law, its own parameters}'
+    )
+    params: dict[str, float] = Field(description="every shared controller and robot field")
+    tuned: bool
+    tune_evaluations: int
+    runs: int = Field(description="runs per controller")
+    seed: int
+    disturbance: dict[str, float] = Field(description="every field of the runs' profile")
+    progress: float = Field(description="0-1")
+    result: dict[str, Any] | None = Field(
+        description="as `hilare compare --json`: controllers [{controller, params, mean, ci95, "
+        "reached_fraction}], runs, disturbance, seed, tuned, cancelled; null until it ends"
     )

@@ -24,7 +24,9 @@ Interface (all methods are thread-safe; they raise `InputError` for bad input, `
     manager.get(run_id); manager.list(limit=50, offset=0) -> (records, total)
     manager.pause(run_id); manager.resume(run_id); manager.cancel(run_id); manager.delete(run_id)
     manager.result(run_id) -> SimulationResult   # a stored run with its full trace (its trail)
-    manager.log_path(run_id, "csv" | "json") -> Path
+    manager.live(run_id) -> (SimulationResult, played_s)   # a realtime run being played back
+    manager.log_path(run_id, "csv" | "json" | "mcap") -> Path
+    manager.scenario(run_id) -> Scenario       # the setup that reproduces a stored run
     unsubscribe = manager.subscribe(callback)   # or manager.unsubscribe(callback)
 
 ``callback(event: RunEvent)`` is called on the events thread, so it must be quick and lock what
@@ -69,12 +71,16 @@ from app.playback import Pose, RunningMetrics
 from app.records import RunRecord, RunSummary
 from app.storage import Storage, now_iso
 from hilare_core.controller import ControllerParams
+from hilare_core.controllers import Controller
 from hilare_core.disturbance import DisturbanceProfile, get_disturbance, validate_seed
 from hilare_core.errors import require, require_finite
 from hilare_core.logs import write_log_csv, write_log_json
+from hilare_core.maps import ObstacleMap, parse_map
+from hilare_core.mcap_log import write_log_mcap
 from hilare_core.parameters import apply_assignments
 from hilare_core.robot import RobotSpec
 from hilare_core.run_inputs import timeout_s, validate_run_inputs
+from hilare_core.scenario import Scenario, parse_controller
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, SimulationResult, simulate
 
 FLUSH_S = 0.5  # wall time between appends to a realtime run's partial trace
@@ -86,8 +92,9 @@ _SUMMARY_COLUMNS = (
     "id", "created_at", "started_at", "finished_at", "status", "source", "realtime",
     "speed", "preset", "metrics", "error", "log_rows", "seed",
 )  # fmt: skip
-_LOG_WRITERS = {"csv": write_log_csv, "json": write_log_json}
-_ADDED = frozenset({"seed", "disturbance"})  # columns NULL in runs stored before they existed
+_LOG_WRITERS = {"csv": write_log_csv, "json": write_log_json, "mcap": write_log_mcap}
+# Columns NULL in runs stored before they existed.
+_ADDED = frozenset({"seed", "disturbance", "controller"})
 
 logger = logging.getLogger(__name__)
 
@@ -112,10 +119,12 @@ class Run(Job):
     velocity_window_s: float = DEFAULT_VELOCITY_WINDOW_S
     disturbance: DisturbanceProfile = DisturbanceProfile()
     seed: int = 0
+    controller: Controller = Controller()
     paused: bool = False
     played_s: float = 0.0  # simulated time played before `anchor`
     anchor: float | None = None  # monotonic time the playback last started; None when held
     duration_s: float | None = None  # of the simulated run, once known
+    result: SimulationResult | None = None  # the simulated run being played back
 
     def played(self, now: float) -> float:
         """Simulated seconds played at monotonic time `now`."""
@@ -138,7 +147,12 @@ class Run(Job):
             max_duration_s=max_duration_s,
             disturbance=self.disturbance,
             seed=self.seed,
+            controller=self.controller,
         )
+
+
+def _map(record: RunRecord) -> ObstacleMap | None:
+    return None if record.map is None else parse_map(record.map, "map")
 
 
 def _merge_poses(last: RunEvent, new: RunEvent) -> RunEvent | None:
@@ -189,6 +203,8 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         source: str = "api",
         disturbance=None,
         seed: int = 0,
+        obstacle_map: ObstacleMap | None = None,
+        controller=None,
     ) -> RunRecord:
         """Validate and queue a run; returns its record (status `queued`).
 
@@ -203,8 +219,13 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             disturbance: a profile name (`ideal`, `experiment`), a mapping of its fields or a
                 DisturbanceProfile (`app.disturbance_input`); None is `ideal`.
             seed: the run's seed, an int in [0, 2^63 - 1].
+            obstacle_map: the platform the run is on, kept with the record (its scenario and
+                MCAP log show it; the simulation does not use it).
+            controller: the control law: a name or {"name": law, parameter: value, ...};
+                None is Kanayama's.
         """
         check_source(source)
+        law = Controller() if controller is None else parse_controller(controller, "controller")
         profile = resolve_disturbance(disturbance)
         seed = validate_seed(seed)
         speed = require_finite("speed", speed)
@@ -232,6 +253,7 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             velocity_window_s=window_s,
             disturbance=profile,
             seed=seed,
+            controller=law,
         )
         row = {
             "id": run.id,
@@ -246,6 +268,8 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             "velocity_window_s": window_s,
             "disturbance": asdict(profile),
             "seed": seed,
+            "map": None if obstacle_map is None else obstacle_map.as_dict(),
+            "controller": {"name": law.name, **law.values},
         }
         return self._enqueue(run, row)
 
@@ -264,14 +288,33 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
             disturbance=get_disturbance(record.disturbance),
             seed=record.seed,
             drawn=record.drawn,
+            controller=parse_controller(record.controller, "controller"),
         )
 
+    def live(self, run_id: str) -> tuple[SimulationResult, float]:
+        """A realtime run being played back: its simulated run and the seconds played so far
+        (the scene scrubs back over them); Conflict for any other run."""
+        with self._cond:
+            run = self._active.get(run_id)
+            if run is None or run.result is None:
+                raise Conflict(f"run {run_id} is not being played back")
+            return run.result, min(run.played(time.monotonic()), run.duration_s or 0.0)
+
     def log_path(self, run_id: str, fmt: str) -> Path:
-        """The run's log as a "csv" or "json" file, written by hilare_core.logs on first use."""
-        self._with_log(run_id)
+        """The run's log as a "csv", "json" or "mcap" file, written by the core's writer on
+        first use (the MCAP log with the run's obstacle map, when it has one)."""
+        record = self._with_log(run_id)
+        if fmt == "mcap":
+            return self._storage.log_file(
+                run_id, fmt, lambda path: write_log_mcap(self.result(run_id), path, _map(record))
+            )
         return self._storage.log_file(
             run_id, fmt, lambda path: _LOG_WRITERS[fmt](self.result(run_id), path)
         )
+
+    def scenario(self, run_id: str) -> Scenario:
+        """The scenario that reproduces a stored run (path, platform, robot, params, window)."""
+        return Scenario.from_result(self.result(run_id), _map(self.get(run_id)))
 
     # Control -------------------------------------------------------------------------------
 
@@ -374,6 +417,7 @@ class RunManager(JobManager[Run, RunEvent, RunRecord]):
         metrics = RunningMetrics(result)
         with self._cond:
             run.duration_s = n_ticks * dt_s
+            run.result = result
             if not run.paused and not run.cancel_requested:
                 run.anchor = time.monotonic()
         shown = flushed = 0

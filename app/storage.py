@@ -2,10 +2,12 @@
 
 Layout of the data dir::
 
-    hilare.sqlite3        tables `runs`, `tune_jobs` and `experiments` (JSON in the text columns)
+    hilare.sqlite3        tables `runs`, `tune_jobs`, `experiments`, `comparisons` (JSON in
+                          the text columns)
     logs/<run id>.npy     the full 1 ms trace (ticks × TRACE_COLUMNS, float64), written atomically
     logs/<run id>.csv     the CSV log, rendered from the trace on first download (atomically)
     logs/<run id>.json    the JSON log, likewise
+    logs/<run id>.mcap    the MCAP log (hilare_core.mcap_log), likewise
     logs/<run id>.partial the rows a realtime run has played so far (raw float64, TRACE_COLUMNS
                           a row), appended as it plays; made the trace if the server dies
 
@@ -41,7 +43,7 @@ from hilare_core.logs import write_atomic
 from hilare_core.simulate import TRACE_COLUMNS
 
 DATABASE_NAME = "hilare.sqlite3"
-LOG_FORMATS = ("csv", "json")
+LOG_FORMATS = ("csv", "json", "mcap")
 _FULL_ERRNOS = frozenset({errno.ENOSPC, errno.EFBIG, errno.EDQUOT})
 _TEMP_GLOB = ".*.tmp"  # hilare_core.logs.write_atomic's temporary files
 _TRASH_SUFFIX = ".deleting"  # a file of a run being deleted
@@ -99,6 +101,19 @@ CREATE TABLE IF NOT EXISTS experiments (
     result TEXT,
     error TEXT
 );
+CREATE TABLE IF NOT EXISTS comparisons (
+    seq INTEGER PRIMARY KEY AUTOINCREMENT,
+    id TEXT NOT NULL UNIQUE,
+    created_at TEXT NOT NULL,
+    started_at TEXT,
+    finished_at TEXT,
+    status TEXT NOT NULL,
+    source TEXT NOT NULL,
+    request TEXT NOT NULL,
+    progress REAL NOT NULL,
+    result TEXT,
+    error TEXT
+);
 """
 # Columns added to a table after its first release: (table, column, SQL type); a data dir made
 # before gets them (NULL in its old rows) when it is opened.
@@ -106,15 +121,17 @@ _ADDED_COLUMNS = (
     ("runs", "disturbance", "TEXT"),
     ("runs", "seed", "INTEGER"),
     ("runs", "drawn", "TEXT"),
+    ("runs", "map", "TEXT"),
+    ("runs", "controller", "TEXT"),
 )
 _JSON_COLUMNS = frozenset(
     {
         "waypoints", "start_pose", "params", "metrics", "request", "front", "reference_point",
-        "disturbance", "drawn", "result",
+        "disturbance", "drawn", "result", "map", "controller",
     }
 )  # fmt: skip
 _BOOL_COLUMNS = frozenset({"realtime"})
-_TABLES = frozenset({"runs", "tune_jobs", "experiments"})
+_TABLES = frozenset({"runs", "tune_jobs", "experiments", "comparisons"})
 
 
 def now_iso() -> str:

@@ -24,15 +24,14 @@ from __future__ import annotations
 
 import inspect
 import uuid
-from dataclasses import dataclass, field
 
 from app.jobs import (
-    Job,
     JobEvent,
     JobManager,
-    JobStatus,
+    RequestJob,
     check_duration,
     check_source,
+    merge_progress,
     resolve_path,
 )
 from app.records import TuneRecord
@@ -49,16 +48,8 @@ TUNING_DEFAULTS = {
 }
 
 
-@dataclass(eq=False)
-class TuneJob(Job):
+class TuneJob(RequestJob):
     """An active tuning job and its validated request (settings, path)."""
-
-    request: dict = field(default_factory=dict)
-
-
-def _merge_progress(last: JobEvent, new: JobEvent) -> JobEvent | None:
-    same = last.kind == new.kind == "progress" and last.job_id == new.job_id
-    return new if same else None
 
 
 class TuneManager(JobManager[TuneJob, JobEvent, TuneRecord]):
@@ -75,10 +66,13 @@ class TuneManager(JobManager[TuneJob, JobEvent, TuneRecord]):
         queue_size: int = 4,
         max_evaluations: int = 100_000,
         max_run_duration_s: float = 900.0,
+        executor=None,
     ) -> None:
-        super().__init__(storage, queue_size=queue_size, pools={"tune": 1}, merge=_merge_progress)
+        """executor: where the evaluations run (`hilare_core.executor`); None: this process."""
+        super().__init__(storage, queue_size=queue_size, pools={"tune": 1}, merge=merge_progress)
         self._max_evaluations = max_evaluations
         self._max_run_duration_s = max_run_duration_s
+        self._executor = executor
 
     def submit(
         self,
@@ -140,14 +134,10 @@ class TuneManager(JobManager[TuneJob, JobEvent, TuneRecord]):
             start_poses=[request["start_pose"]],
             on_progress=lambda progress: self._progress(job, progress),
             cancel=job.cancel,
+            executor=self._executor,
             **settings,
         )
-        if not result.cancelled:
-            status, error = JobStatus.DONE, None
-        elif job.cancel_requested:
-            status, error = JobStatus.CANCELLED, None
-        else:
-            status, error = JobStatus.INTERRUPTED, "the server stopped while the job was running"
+        status, error = self.ending(job, result.cancelled)
         with self._cond:
             self._set_final(
                 job,

@@ -20,17 +20,23 @@ from collections.abc import Iterator
 
 import viser
 
+from app.comparisons import ComparisonManager
 from app.experiments import ExperimentManager
 from app.runs import RunManager
 from app.scene import geometry
 from app.scene.layers import SceneLayers
 from app.scene.model import EDIT, MODE, OBSTACLES, PATH, SceneModel
 from app.scene.panels import Panel, PanelContext, build_panels
+from app.scene.panels.compare import ComparePanel
+from app.scene.panels.compare_runs import CompareRunsPanel
 from app.scene.panels.controls import notify
+from app.scene.panels.files import FilesPanel
 from app.scene.panels.gains import GainsPanel
+from app.scene.panels.help import HelpPanel
 from app.scene.panels.past_runs import PastRunsPanel
 from app.scene.panels.path import PathPanel
 from app.scene.panels.realism import RealismPanel
+from app.scene.panels.replay import ReplayPanel
 from app.scene.panels.run import RunPanel
 from app.scene.panels.tune import TunePanel
 from app.scene.publisher import Publisher
@@ -40,8 +46,18 @@ from hilare_core.errors import InputError
 PANEL_WIDTH_PX = 290
 # The control panel's tabs, in order.
 PANELS: tuple[type[Panel], ...] = (
-    PathPanel, RunPanel, RealismPanel, GainsPanel, TunePanel, PastRunsPanel,
-)  # fmt: skip
+    PathPanel,
+    RunPanel,
+    RealismPanel,
+    GainsPanel,
+    TunePanel,
+    PastRunsPanel,
+    ReplayPanel,
+    CompareRunsPanel,
+    ComparePanel,
+    FilesPanel,
+    HelpPanel,
+)
 
 
 @contextlib.contextmanager
@@ -65,9 +81,11 @@ class ViserScene:
         publish_hz: float = 60.0,
         panels: tuple[type[Panel], ...] = PANELS,
         experiments: ExperimentManager | None = None,
+        comparisons: ComparisonManager | None = None,
     ) -> None:
         self.model = model
         self.experiments = experiments
+        self.comparisons = comparisons
         self.runs = runs
         self.tuner = tuner
         self._requested_port = port
@@ -110,6 +128,7 @@ class ViserScene:
             layers,
             self.publisher,
             experiments=self.experiments,
+            comparisons=self.comparisons,
         )
         self.panels = build_panels(ctx, self._panel_kinds)
         layers.draw_static()
@@ -136,6 +155,12 @@ class ViserScene:
         """The port viser listens on (127.0.0.1 only)."""
         assert self.server is not None
         return self.server.get_port()
+
+    def replay(self, run_id: str) -> None:
+        """Open a stored run in the Replay tab (the page link `/?run=ID`)."""
+        for panel in self.panels:
+            if isinstance(panel, ReplayPanel):
+                panel.open(run_id)
 
     def _on_model_change(self, changed: frozenset) -> None:
         """Redraw what changed (called with the model lock held)."""

@@ -1,4 +1,5 @@
-"""The Run tab: run the drawn path in real time, pause, stop, live metrics and plots, logs."""
+"""The Run tab: run the drawn path in real time, pause, stop, live metrics and plots, logs
+(CSV, JSON, MCAP)."""
 
 from __future__ import annotations
 
@@ -103,6 +104,7 @@ class RunPanel(Panel):
             {
                 "CSV": lambda e: self._download(e, "csv"),
                 "JSON": lambda e: self._download(e, "json"),
+                "MCAP": lambda e: self._download(e, "mcap"),
             },
         )
         self.download.visible = False
@@ -139,10 +141,12 @@ class RunPanel(Panel):
             [list(p) for p in state.waypoints],
             start_pose=state.start_pose,
             params=self.ctx.panel(GainsPanel).params(),
+            controller=self.ctx.panel(GainsPanel).law.controller(),
             realtime=True,
             speed=float(self.speed.value),
             source="gui",
             **run_settings(self.ctx),
+            obstacle_map=state.obstacle_map,
         )
 
     def _on_pause(self, event) -> None:
