@@ -6,10 +6,11 @@ from collections.abc import Callable
 
 import viser
 
-from app.scene.model import EDIT, MODE, MODES, SceneState
+from app.scene.model import EDIT, MODE, MODES, PATH, SceneState
 from app.scene.panels import Panel, PanelContext
-from app.scene.panels.controls import actions, button, guarded, notify
+from app.scene.panels.controls import actions, button, notify
 from app.scene.panels.draw import DrawControls
+from app.scene.panels.uploads import guarded_upload
 from hilare_core.presets import preset_names
 
 
@@ -83,7 +84,7 @@ class PathPanel(Panel):
             button(gui, "Plan", self._on_plan, icon=viser.Icon.ROUTE_2)
 
     def on_model_change(self, state: SceneState, changed: frozenset) -> None:
-        if EDIT in changed or MODE in changed:
+        if changed & {EDIT, MODE, PATH}:  # PATH: the waypoint count
             self.waypoint_folder.visible = state.mode == "waypoints"
             self.obstacle_folder.visible = state.mode == "obstacles"
             self.plan_folder.visible = state.mode == "plan"
@@ -100,7 +101,7 @@ class PathPanel(Panel):
             n = self.ctx.model.load_file(uploaded.name, uploaded.content)
             notify(event.client, "Waypoints loaded", f"{n} waypoints from {uploaded.name}")
 
-        guarded(event, load)
+        guarded_upload(event, load)
 
     def _on_plan(self, event) -> None:
         result = self.ctx.model.plan(samples=int(self.samples.value))
