@@ -158,7 +158,14 @@ def test_a_page_link_opens_a_run_in_the_replay_tab(client, submit, wait_for_stat
 def test_a_live_run_is_scrubbed_back_then_rejoined(client, submit, wait_until, replay):
     created = submit(client, waypoints=[[0, 0], [400, 0]], realtime=True, speed=1.0)
     scene = client.app.state.scene
-    wait_until(lambda: scene.publisher.followed()[0] == created["id"], "the live run")
+
+    def following() -> bool:
+        try:
+            return scene.publisher.followed()[0] == created["id"]
+        except Conflict:  # not playing yet
+            return False
+
+    wait_until(following, "the live run")
 
     def played_s() -> float:
         try:

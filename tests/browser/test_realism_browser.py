@@ -20,14 +20,21 @@ def newest(http, path: str, key: str) -> dict | None:
     return listed[0] if listed else None
 
 
+def newer(http, path: str, key: str, before: dict | None) -> dict | None:
+    """The newest record if it is not `before` (what was newest before the click)."""
+    latest = newest(http, path, key)
+    return latest if latest and (before is None or latest["id"] != before["id"]) else None
+
+
 def test_a_disturbed_run_draws_both_trails_and_run_times_n_its_true_paths(page, http):
     assert http.put("api/scene", json=SHORT_PATH).status_code == 200
     page.get_by_role("tab", name="Realism", exact=True).click()
     choose(page, "Profile", "experiment")
     try:
         page.get_by_role("tab", name="Run", exact=True).click()
+        last_run = newest(http, "api/runs", "runs")  # another test's, in any order
         page.get_by_role("button", name="Run", exact=True).click()
-        run = wait_until(lambda: newest(http, "api/runs", "runs"), "the run")
+        run = wait_until(lambda: newer(http, "api/runs", "runs", last_run), "the run")
         record = http.get(f"api/runs/{run['id']}").json()
         assert record["disturbance"] == {
             name: getattr(PROFILES["experiment"], name) for name in record["disturbance"]
@@ -37,8 +44,9 @@ def test_a_disturbed_run_draws_both_trails_and_run_times_n_its_true_paths(page, 
         wait_until(lambda: http.get(record["url"]).json()["status"] == "done", "the run's end")
 
         page.get_by_role("tab", name="Realism", exact=True).click()
+        last_job = newest(http, "api/experiments", "experiments")
         page.get_by_role("button", name="Run × N", exact=True).click()
-        job = wait_until(lambda: newest(http, "api/experiments", "experiments"), "the job")
+        job = wait_until(lambda: newer(http, "api/experiments", "experiments", last_job), "the job")
         wait_until(lambda: http.get(job["url"]).json()["status"] == "done", "the experiment")
         wait_until(lambda: node_position_mm(page, "/experiment/trails"), "the true paths")
         wait_until(lambda: page.get_by_text("20 of 20 runs").count(), "the summary")
