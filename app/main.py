@@ -30,7 +30,8 @@ from hilare_core import __version__
 
 DESCRIPTION = """Simulate the Kanayama waypoint controller on a stepper-driven e-puck
 (Mathew & Hiremath 2018). Units are mm, s, rad. Errors are JSON `{"detail": "..."}`:
-422 bad input (`field: rule`), 404 unknown id, 409 wrong status, 429 queue full."""
+422 bad input (`field: rule`), 404 unknown id, 409 wrong status, 429 queue full,
+503 database or logs unreadable or unwritable, 507 disk full or the logs' quota."""
 
 
 def create_app(settings: Settings | None = None, executor=None) -> FastAPI:
@@ -78,6 +79,7 @@ def create_app(settings: Settings | None = None, executor=None) -> FastAPI:
         experimenter.start()
         comparisons.start()
         app.state.runs, app.state.tuner = manager, tuner
+        app.state.storage = storage
         app.state.experiments = experimenter
         app.state.comparisons = comparisons
         app.state.scene = ViserScene(
