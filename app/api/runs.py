@@ -15,7 +15,8 @@ from app.api.models import JobCreated, PathSpec
 from app.errors import ERROR_RESPONSES
 from app.limits import MAX_OFFSET
 from app.records import RunRecord, RunSummary
-from app.runs import MAX_SPEED, MIN_SPEED, RunManager
+from app.run_request import MAX_SPEED, MIN_SPEED
+from app.runs import RunManager
 from hilare_core.compare import compare_metrics
 from hilare_core.errors import InputError, require
 from hilare_core.scenario import parse_scenario, scenario_document

@@ -12,7 +12,7 @@ import numpy as np
 
 from app.playback import Pose
 from app.records import RunRecord
-from app.runs import RunEvent
+from app.run_request import RunEvent
 
 # Trail points closer than this to the previous one are dropped [mm] (the dots drawn are
 # larger, so the trail looks continuous).

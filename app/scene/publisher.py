@@ -21,7 +21,8 @@ from app.errors import Conflict
 from app.jobs import ACTIVE_STATUSES, FINAL_STATUSES
 from app.playback import Pose
 from app.records import RunRecord
-from app.runs import RunEvent, RunManager
+from app.run_request import RunEvent
+from app.runs import RunManager
 from app.scene.layers import TRUE_TRAIL_COLOR, SceneLayers
 from app.scene.live import LivePlayback
 

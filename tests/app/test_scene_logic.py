@@ -13,7 +13,7 @@ import shapely
 from app.jobs import JobStatus
 from app.playback import Pose
 from app.records import RunRecord
-from app.runs import RunEvent
+from app.run_request import RunEvent
 from app.scene import geometry
 from app.scene.live import LivePlayback, PlotSeries, Trail
 from app.scene.model import EDIT, OBSTACLES, PATH, SceneModel

@@ -10,7 +10,7 @@ import numpy as np
 import viser
 import viser.uplot
 
-from app.runs import RunEvent
+from app.run_request import RunEvent
 from app.scene import geometry
 from app.scene.geometry import to_scene
 from app.scene.layers import LINE_Z_MM, TRAIL_DOT_MM

@@ -9,7 +9,7 @@ import viser
 
 from app.errors import Conflict, NotFound
 from app.records import RunRecord, RunSummary
-from app.runs import RunEvent
+from app.run_request import RunEvent
 from app.scene.layers import PAST_RUN_COLORS
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.controls import button

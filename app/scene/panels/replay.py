@@ -13,7 +13,7 @@ import viser.uplot
 
 from app.errors import Conflict, NotFound
 from app.playback import TRAIL_STRIDE_TICKS
-from app.runs import RunEvent
+from app.run_request import RunEvent
 from app.scene.live import Trail
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.controls import button

@@ -13,7 +13,7 @@ from app.errors import Conflict
 from app.jobs import ACTIVE_STATUSES, FINAL_STATUSES, JobStatus
 from app.playback import Pose
 from app.records import RunRecord, RunSummary
-from app.runs import MAX_SPEED, MIN_SPEED, RunEvent
+from app.run_request import MAX_SPEED, MIN_SPEED, RunEvent
 from app.scene.model import PATH
 from app.scene.panels import Panel, PanelContext
 from app.scene.panels.charts import CHART_COMMON, axes, plot_data, scales
