@@ -11,6 +11,7 @@ from app.api import comparison_manager
 from app.api.models import JobCreated, PathSpec
 from app.comparisons import MAX_COMPARISON_RUNS, MAX_COMPARISON_TUNE_EVALUATIONS, ComparisonManager
 from app.errors import ERROR_RESPONSES
+from app.limits import MAX_OFFSET
 from app.records import ComparisonRecord
 from hilare_core.controller_comparison import DEFAULT_TUNE_EVALUATIONS
 from hilare_core.controllers import CONTROLLER_NAMES
@@ -93,7 +94,7 @@ def submit_comparison(
 @router.get("", response_model=ComparisonList, summary="List comparisons, newest first")
 def list_comparisons(
     limit: int = Query(20, ge=1, le=200),
-    offset: int = Query(0, ge=0),
+    offset: int = Query(0, ge=0, le=MAX_OFFSET),
     comparisons: ComparisonManager = Manager,
 ) -> dict:
     records, total = comparisons.list(limit, offset)

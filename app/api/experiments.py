@@ -11,6 +11,7 @@ from app.api import experiment_manager
 from app.api.models import JobCreated, PathSpec
 from app.errors import ERROR_RESPONSES
 from app.experiments import DEFAULT_EXPERIMENT_RUNS, MAX_EXPERIMENT_RUNS, ExperimentManager
+from app.limits import MAX_OFFSET
 from app.records import ExperimentRecord
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
 
@@ -76,7 +77,7 @@ def submit_experiment(
 @router.get("", response_model=ExperimentList, summary="List experiments, newest first")
 def list_experiments(
     limit: int = Query(20, ge=1, le=200),
-    offset: int = Query(0, ge=0),
+    offset: int = Query(0, ge=0, le=MAX_OFFSET),
     experiments: ExperimentManager = Manager,
 ) -> dict:
     records, total = experiments.list(limit, offset)

@@ -88,7 +88,7 @@ def test_a_huge_unknown_key_or_value_is_not_echoed_in_full(client, body):
 # Page offsets --------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("path", ["/api/runs", "/api/tune"])
+@pytest.mark.parametrize("path", ["/api/runs", "/api/tune", "/api/experiments", "/api/compare"])
 def test_offsets_past_the_bound_are_422_not_500(client, path):
     answer = client.get(path, params={"offset": "9223372036854775808"})
     assert answer.status_code == 422
