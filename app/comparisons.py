@@ -29,10 +29,10 @@ from app.jobs import (
     JobEvent,
     JobManager,
     RequestJob,
-    check_duration,
+    bounded_int,
     check_source,
     merge_progress,
-    resolve_path,
+    resolve_runs,
 )
 from app.records import ComparisonRecord
 from app.storage import Storage, now_iso
@@ -48,7 +48,6 @@ from hilare_core.disturbance import get_disturbance, validate_seed
 from hilare_core.errors import require
 from hilare_core.parameters import apply_assignments
 from hilare_core.robot import RobotSpec
-from hilare_core.run_inputs import validate_run_inputs
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, SimulationResult
 
 MAX_COMPARISON_RUNS = 500
@@ -58,15 +57,6 @@ RECENT_RESULTS = 8  # jobs whose recorded runs stay in memory
 
 class ComparisonJob(RequestJob):
     """An active comparison and its validated request (as stored)."""
-
-
-def _bounded_int(name: str, value, high: int) -> int:
-    require(
-        type(value) is int and 1 <= value <= high,
-        name,
-        f"must be an integer in [1, {high}], got {value!r}",
-    )
-    return value
 
 
 class ComparisonManager(JobManager[ComparisonJob, JobEvent, ComparisonRecord]):
@@ -122,15 +112,19 @@ class ComparisonManager(JobManager[ComparisonJob, JobEvent, ComparisonRecord]):
         """
         check_source(source)
         require(type(tuned) is bool, "tuned", f"must be true or false, got {tuned!r}")
-        _bounded_int("tune_evaluations", tune_evaluations, MAX_COMPARISON_TUNE_EVALUATIONS)
-        _bounded_int("runs", runs, MAX_COMPARISON_RUNS)
+        bounded_int("tune_evaluations", tune_evaluations, MAX_COMPARISON_TUNE_EVALUATIONS)
+        bounded_int("runs", runs, MAX_COMPARISON_RUNS)
         profile = resolve_disturbance(disturbance)
         seed = validate_seed(seed)
-        points, pose = resolve_path(waypoints, preset, start_pose)
         laws, shared = resolve_controllers(list(controllers), dict(params or {}))
-        robot, ctrl = apply_assignments(shared, RobotSpec(), ControllerParams())
-        check_duration(points, pose, ctrl.v_r_mm_s, self._max_run_duration_s)
-        validate_run_inputs(points, pose, robot, ctrl, DEFAULT_VELOCITY_WINDOW_S)
+        points, pose, robot, ctrl, _ = resolve_runs(
+            waypoints,
+            preset,
+            start_pose,
+            shared,
+            DEFAULT_VELOCITY_WINDOW_S,
+            self._max_run_duration_s,
+        )
         request = {
             "preset": preset,
             "waypoints": points.tolist(),

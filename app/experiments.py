@@ -26,20 +26,18 @@ from app.jobs import (
     JobEvent,
     JobManager,
     RequestJob,
-    check_duration,
+    bounded_int,
     check_source,
     merge_progress,
-    resolve_path,
+    resolve_runs,
 )
 from app.records import ExperimentRecord
 from app.storage import Storage, now_iso
 from hilare_core.controller import ControllerParams
 from hilare_core.disturbance import get_disturbance, validate_seed
-from hilare_core.errors import require, require_finite
 from hilare_core.montecarlo import MonteCarloProgress, run_monte_carlo
 from hilare_core.parameters import apply_assignments
 from hilare_core.robot import RobotSpec
-from hilare_core.run_inputs import validate_run_inputs
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
 
 MAX_EXPERIMENT_RUNS = 2000
@@ -95,18 +93,12 @@ class ExperimentManager(JobManager[ExperimentJob, JobEvent, ExperimentRecord]):
             seed: the experiment's seed; run i's seed is `run_seeds(seed, runs)[i]`.
         """
         check_source(source)
-        require(
-            type(runs) is int and 1 <= runs <= MAX_EXPERIMENT_RUNS,
-            "runs",
-            f"must be an integer in [1, {MAX_EXPERIMENT_RUNS}], got {runs!r}",
-        )
+        bounded_int("runs", runs, MAX_EXPERIMENT_RUNS)
         profile = resolve_disturbance(disturbance)
         seed = validate_seed(seed)
-        points, pose = resolve_path(waypoints, preset, start_pose)
-        robot, ctrl = apply_assignments(dict(params or {}), RobotSpec(), ControllerParams())
-        check_duration(points, pose, ctrl.v_r_mm_s, self._max_run_duration_s)
-        window_s = require_finite("velocity_window_s", velocity_window_s)
-        validate_run_inputs(points, pose, robot, ctrl, window_s)
+        points, pose, robot, ctrl, window_s = resolve_runs(
+            waypoints, preset, start_pose, params, velocity_window_s, self._max_run_duration_s
+        )
         request = {
             "preset": preset,
             "waypoints": points.tolist(),

@@ -51,10 +51,13 @@ from pydantic import BaseModel
 from app.errors import Conflict, InsufficientStorage, NotFound, QueueFull, StorageUnavailable
 from app.events import EventQueue
 from app.storage import Storage, now_iso, storage_error
-from hilare_core.errors import require
+from hilare_core.controller import ControllerParams
+from hilare_core.errors import require, require_finite
+from hilare_core.parameters import apply_assignments
 from hilare_core.paths import default_start_pose, validate_start_pose, validate_waypoints
 from hilare_core.presets import get_preset
-from hilare_core.run_inputs import timeout_s
+from hilare_core.robot import RobotSpec
+from hilare_core.run_inputs import timeout_s, validate_run_inputs
 
 logger = logging.getLogger(__name__)
 
@@ -122,6 +125,35 @@ def check_duration(points: np.ndarray, start_pose, v_r_mm_s: float, limit_s: flo
         f"a run may last up to {longest:.0f} s (2 × path length / v_r + 20 s), longer than "
         f"this server's limit of {limit_s:g} s",
     )
+
+
+def resolve_runs(
+    waypoints,
+    preset: str | None,
+    start_pose,
+    assignments: Mapping[str, float] | None,
+    velocity_window_s: float,
+    max_run_duration_s: float,
+) -> tuple[np.ndarray, tuple[float, float, float], RobotSpec, ControllerParams, float]:
+    """(waypoints, start pose, robot, controller fields, velocity window) of a job's runs: the
+    path resolved, the fields assigned by name, the duration and the run inputs checked by the
+    core (nothing simulated)."""
+    points, pose = resolve_path(waypoints, preset, start_pose)
+    robot, ctrl = apply_assignments(dict(assignments or {}), RobotSpec(), ControllerParams())
+    check_duration(points, pose, ctrl.v_r_mm_s, max_run_duration_s)
+    window_s = require_finite("velocity_window_s", velocity_window_s)
+    validate_run_inputs(points, pose, robot, ctrl, window_s)
+    return points, pose, robot, ctrl, window_s
+
+
+def bounded_int(name: str, value, high: int) -> int:
+    """value, an integer in [1, high], or InputError naming `name`."""
+    require(
+        type(value) is int and 1 <= value <= high,
+        name,
+        f"must be an integer in [1, {high}], got {value!r}",
+    )
+    return value
 
 
 class JobRecord(BaseModel):

@@ -10,7 +10,7 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from app.disturbance_input import resolve_disturbance
-from app.jobs import Job, JobEvent, check_duration, check_source, resolve_path
+from app.jobs import Job, JobEvent, check_source, resolve_runs
 from app.limits import LogLimits
 from app.playback import Pose
 from app.storage import now_iso
@@ -19,9 +19,8 @@ from hilare_core.controllers import Controller
 from hilare_core.disturbance import DisturbanceProfile, validate_seed
 from hilare_core.errors import require, require_finite
 from hilare_core.maps import ObstacleMap
-from hilare_core.parameters import apply_assignments
 from hilare_core.robot import RobotSpec
-from hilare_core.run_inputs import timeout_s, validate_run_inputs
+from hilare_core.run_inputs import timeout_s
 from hilare_core.scenario import parse_controller
 from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, SimulationResult, simulate
 
@@ -138,11 +137,9 @@ def new_run(
         "speed",
         f"must be between {MIN_SPEED:g} and {MAX_SPEED:g} (× real time), got {speed:g}",
     )
-    points, pose = resolve_path(waypoints, preset, start_pose)
-    robot, ctrl = apply_assignments(dict(params or {}), RobotSpec(), ControllerParams())
-    check_duration(points, pose, ctrl.v_r_mm_s, max_run_duration_s)
-    window_s = require_finite("velocity_window_s", velocity_window_s)
-    validate_run_inputs(points, pose, robot, ctrl, window_s)
+    points, pose, robot, ctrl, window_s = resolve_runs(
+        waypoints, preset, start_pose, params, velocity_window_s, max_run_duration_s
+    )
     if log_limits is not None:
         log_limits.check(timeout_s(points, pose, ctrl.v_r_mm_s), robot.dt_s)
     run = Run(
