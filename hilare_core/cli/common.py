@@ -12,8 +12,9 @@ from hilare_core.controllers import CONTROLLER_NAMES
 from hilare_core.disturbance import MAX_SEED, PROFILES, get_disturbance, validate_seed
 from hilare_core.errors import InputError, require, require_finite
 from hilare_core.logs import write_atomic
+from hilare_core.metrics import path_length_mm
 from hilare_core.parameters import apply_assignments, controller_assignments
-from hilare_core.paths import load_waypoints
+from hilare_core.paths import default_start_pose, load_waypoints, waypoints_document
 from hilare_core.presets import preset_scenario
 from hilare_core.scenario import Scenario, load_scenario
 
@@ -29,6 +30,13 @@ def write_document(option: str, path: str, document: dict) -> None:
         write_atomic(path, json.dumps(document) + "\n")
     except OSError as exc:
         raise InputError(option, f"cannot write {path} ({exc.strerror})") from None
+
+
+def write_drawn_path(path: str, waypoints) -> None:
+    """Write a drawn path (`hilare text`, `hilare svg`) as a waypoint file, starting on
+    waypoint 0 facing waypoint 1, and say so on stdout (`--out` is blamed for a bad path)."""
+    write_document("--out", path, waypoints_document(waypoints, default_start_pose(waypoints)))
+    print(f"{len(waypoints)} waypoints, {path_length_mm(waypoints):.1f} mm; wrote {path}")
 
 
 def parse_set_options(options: list[str]) -> dict[str, float]:

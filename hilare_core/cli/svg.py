@@ -5,11 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from hilare_core.cli.common import add_spacing_options, options_named, write_document
+from hilare_core.cli.common import add_spacing_options, options_named, write_drawn_path
 from hilare_core.errors import InputError
 from hilare_core.maps import DEFAULT_PLATFORM_MM
-from hilare_core.metrics import path_length_mm
-from hilare_core.paths import default_start_pose, waypoints_document
 from hilare_core.svg import DEFAULT_MARGIN_MM, svg_waypoints
 
 _OPTIONS = {
@@ -62,6 +60,5 @@ def run(args: argparse.Namespace) -> int:
             spacing_mm=args.spacing_mm,
             tolerance_mm=args.tolerance_mm,
         )
-    write_document("--out", args.out, waypoints_document(waypoints, default_start_pose(waypoints)))
-    print(f"{len(waypoints)} waypoints, {path_length_mm(waypoints):.1f} mm; wrote {args.out}")
+    write_drawn_path(args.out, waypoints)
     return 0
