@@ -47,8 +47,9 @@ from hilare_core.controllers import CONTROLLER_NAMES, Controller
 from hilare_core.disturbance import get_disturbance, validate_seed
 from hilare_core.errors import require
 from hilare_core.parameters import apply_assignments
+from hilare_core.results import SimulationResult
 from hilare_core.robot import RobotSpec
-from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, SimulationResult
+from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S
 
 MAX_COMPARISON_RUNS = 500
 MAX_COMPARISON_TUNE_EVALUATIONS = 20_000

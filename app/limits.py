@@ -17,7 +17,7 @@ from pathlib import Path
 from app.errors import InsufficientStorage
 from app.storage import guarded
 from hilare_core.errors import require
-from hilare_core.simulate import TRACE_COLUMNS
+from hilare_core.results import TRACE_COLUMNS
 
 MAX_OFFSET = 1_000_000_000  # pages start at most this far in (SQLite's OFFSET is 64-bit)
 TRACE_BYTES_PER_ROW = 8 * len(TRACE_COLUMNS)

@@ -14,8 +14,8 @@ import numpy as np
 
 from hilare_core.metrics import cross_track_errors
 from hilare_core.randomness import normal_pair, seed_state, substream
+from hilare_core.results import SimulationResult
 from hilare_core.run_inputs import window_ticks
-from hilare_core.simulate import SimulationResult
 
 # Pose events carry the positions passed since the previous event, one every this many ticks.
 TRAIL_STRIDE_TICKS = 10

@@ -19,10 +19,11 @@ from hilare_core.controllers import Controller
 from hilare_core.disturbance import DisturbanceProfile, validate_seed
 from hilare_core.errors import require, require_finite
 from hilare_core.maps import ObstacleMap
+from hilare_core.results import SimulationResult
 from hilare_core.robot import RobotSpec
 from hilare_core.run_inputs import timeout_s
 from hilare_core.scenario import parse_controller
-from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, SimulationResult, simulate
+from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, simulate
 
 MIN_SPEED = 1.0
 MAX_SPEED = 100.0

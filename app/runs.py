@@ -68,9 +68,9 @@ from hilare_core.logs import write_log_csv, write_log_json
 from hilare_core.maps import ObstacleMap, parse_map
 from hilare_core.mcap_log import write_log_mcap
 from hilare_core.parameters import apply_assignments
+from hilare_core.results import SimulationResult
 from hilare_core.robot import RobotSpec
 from hilare_core.scenario import Scenario, parse_controller
-from hilare_core.simulate import SimulationResult
 
 FLUSH_S = 0.5  # wall time between appends to a realtime run's partial trace
 # Columns of GET /api/runs: the record without its (possibly long) inputs.

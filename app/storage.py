@@ -40,7 +40,7 @@ import numpy as np
 
 from app.errors import InsufficientStorage, StorageUnavailable
 from hilare_core.logs import write_atomic
-from hilare_core.simulate import TRACE_COLUMNS
+from hilare_core.results import TRACE_COLUMNS
 
 DATABASE_NAME = "hilare.sqlite3"
 LOG_FORMATS = ("csv", "json", "mcap")

@@ -19,6 +19,7 @@ from hilare_core.controller import ControllerParams
 from hilare_core.controllers import CONTROLLER_NAMES, Controller
 from hilare_core.disturbance import run_seeds
 from hilare_core.presets import get_preset
+from hilare_core.results import TRACE_COLUMNS
 from hilare_core.robot import RobotSpec
 from hilare_core.simulate import simulate, simulate_batch
 
@@ -130,7 +131,7 @@ def controller_costs(sim_module) -> dict[str, dict[str, float]]:
                 preset.waypoints, preset.start_pose, RobotSpec(), ControllerParams(), 0.05,
                 controller=Controller(law),
             )  # fmt: skip
-            args["trace"] = np.empty((0, len(sim_module.TRACE_COLUMNS)))
+            args["trace"] = np.empty((0, len(TRACE_COLUMNS)))
             ticks = round(sim_module._kernel(**args)[1][4] * 1000)
             elapsed = best_of(7, lambda a=args: sim_module._kernel(**a))
             costs[name][law] = round(elapsed / ticks * 1e9, 3)

@@ -33,8 +33,9 @@ from hilare_core.controllers import (
 from hilare_core.disturbance import DisturbanceProfile, get_disturbance, run_seeds
 from hilare_core.errors import require
 from hilare_core.paths import default_start_pose, validate_start_pose, validate_waypoints
+from hilare_core.results import SimulationResult
 from hilare_core.robot import RobotSpec
-from hilare_core.simulate import SimulationResult, simulate, simulate_batch
+from hilare_core.simulate import simulate, simulate_batch
 from hilare_core.tuning import knee_point, run_tuning
 
 # The numeric metrics of `hilare simulate --json` averaged over runs; duration_s is the time

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from hilare_core import __version__
-from hilare_core.simulate import TRACE_COLUMNS, SimulationResult
+from hilare_core.results import TRACE_COLUMNS, SimulationResult
 
 _INTEGER_COLUMNS = frozenset({"steps_right", "steps_left", "waypoint_index"})
 _CSV_FORMATS = ["%d" if name in _INTEGER_COLUMNS else "%.12g" for name in TRACE_COLUMNS]

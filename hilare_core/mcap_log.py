@@ -45,7 +45,7 @@ from mcap.writer import Writer
 from hilare_core import __version__
 from hilare_core.logs import log_metadata, write_atomic
 from hilare_core.maps import CircleObstacle, ObstacleMap
-from hilare_core.simulate import SimulationResult
+from hilare_core.results import SimulationResult
 
 FRAME = "platform"
 POSE_TOPICS = {

@@ -32,8 +32,9 @@ from hilare_core.errors import InputError, require, require_finite
 from hilare_core.logs import write_atomic
 from hilare_core.maps import ObstacleMap, parse_map
 from hilare_core.paths import default_start_pose, validate_start_pose, validate_waypoints
+from hilare_core.results import SimulationResult
 from hilare_core.robot import RobotSpec
-from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, SimulationResult, simulate
+from hilare_core.simulate import DEFAULT_VELOCITY_WINDOW_S, simulate
 
 FORMAT_VERSION = 1
 # Every key of the document, in the order scenario_document writes them.

@@ -19,8 +19,8 @@ from app.scene import geometry
 from app.scene.geometry import to_scene
 from app.scene.layers import LINE_Z_MM, TRAIL_DOT_MM, yaw_wxyz
 from app.scene.live import Trail
+from hilare_core.results import TRACE_COLUMNS, SimulationResult
 from hilare_core.robot import EPUCK_RADIUS_MM
-from hilare_core.simulate import TRACE_COLUMNS, SimulationResult
 
 FRAME_HZ = 30.0  # replay frames per second of wall time
 # One colour per law, in the order they are compared (colour-blind safe, Okabe-Ito).

@@ -18,7 +18,7 @@ import numpy as np
 
 from app.records import RunSummary
 from hilare_core.evaluate import SampledScore, Trajectory
-from hilare_core.simulate import SimulationResult
+from hilare_core.results import SimulationResult
 
 # Frames drawn per second while a timeline plays (viser sends at most ~57 frames/s).
 REPLAY_HZ = 60.0

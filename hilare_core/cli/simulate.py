@@ -12,8 +12,8 @@ from hilare_core.cli.common import (
 )
 from hilare_core.logs import write_log_csv, write_log_json
 from hilare_core.mcap_log import write_log_mcap
+from hilare_core.results import SimulationResult
 from hilare_core.scenario import Scenario, save_scenario
-from hilare_core.simulate import SimulationResult
 
 
 def register(subparsers) -> None:

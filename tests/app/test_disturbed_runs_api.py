@@ -18,7 +18,8 @@ from app.main import create_app
 from hilare_core.cli import run as cli_run
 from hilare_core.disturbance import DISTURBANCE_FIELDS, DRAWN_FIELDS, PROFILES
 from hilare_core.presets import get_preset
-from hilare_core.simulate import TRACE_COLUMNS, simulate
+from hilare_core.results import TRACE_COLUMNS
+from hilare_core.simulate import simulate
 
 SHORT = [[200.0, 200.0], [420.0, 200.0], [420.0, 380.0]]
 

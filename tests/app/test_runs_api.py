@@ -8,7 +8,7 @@ import math
 from hilare_core import __version__
 from hilare_core.cli import run as cli_run
 from hilare_core.presets import get_preset, preset_names
-from hilare_core.simulate import TRACE_COLUMNS
+from hilare_core.results import TRACE_COLUMNS
 
 
 def simulate_cli(capsys, tmp_path, *args: str) -> tuple[dict, bytes, dict]:

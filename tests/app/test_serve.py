@@ -14,7 +14,7 @@ import httpx
 from app.cli import register as register_serve
 from app.settings import Settings
 from hilare_core.cli import run as cli_run
-from hilare_core.simulate import TRACE_COLUMNS
+from hilare_core.results import TRACE_COLUMNS
 from tests.support.server import HILARE, free_port
 
 

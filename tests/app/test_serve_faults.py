@@ -18,7 +18,8 @@ from app.storage import DATABASE_NAME
 from hilare_core.cli import run as cli_run
 from hilare_core.logs import log_csv_text
 from hilare_core.presets import get_preset
-from hilare_core.simulate import TRACE_COLUMNS, simulate
+from hilare_core.results import TRACE_COLUMNS
+from hilare_core.simulate import simulate
 from tests.app.test_storage_faults import _damage_index, _fill
 from tests.support.server import free_port, serve_process, wait_until
 

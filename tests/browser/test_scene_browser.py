@@ -10,8 +10,8 @@ import pytest
 import shapely
 
 from hilare_core.maps import parse_map
+from hilare_core.results import TRACE_COLUMNS
 from hilare_core.robot import EPUCK_RADIUS_MM
-from hilare_core.simulate import TRACE_COLUMNS
 from tests.support.browser import choose, click_ground, node_position_mm, open_scene, screen_point
 from tests.support.server import wait_until
 

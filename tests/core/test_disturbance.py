@@ -19,8 +19,9 @@ from hilare_core.disturbance import (
 )
 from hilare_core.errors import InputError
 from hilare_core.presets import get_preset, preset_names
+from hilare_core.results import TRACE_COLUMNS
 from hilare_core.robot import RobotSpec
-from hilare_core.simulate import TRACE_COLUMNS, simulate, simulate_batch
+from hilare_core.simulate import simulate, simulate_batch
 
 REFERENCE = json.loads((Path(__file__).parent / "data" / "ideal_reference.json").read_text())
 STRAIGHT = [[0.0, 0.0], [5000.0, 0.0]]
